@@ -1,0 +1,21 @@
+# armocap: optical motion capture fused with DMOCC optimal control of a three-body arm.
+# A table of contents; the rules live in workflow/rules/, the logic in src/armocap/.
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+report: "report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/data.smk"
+
+
+rule all:
+    input:
+        final_targets(),
+    default_target: True

@@ -1,0 +1,157 @@
+$schema: "http://json-schema.org/draft-07/schema#"
+description: >
+  armocap configuration. The science lives here (trials, cleaning, grid, tolerances);
+  machines (cores, cluster) live in profiles/.
+type: object
+additionalProperties: false
+definitions:
+  label:
+    type: string
+    minLength: 1
+  cleaning:
+    type: object
+    additionalProperties: false
+    properties:
+      gap_fill:
+        description: how gaps (occlusions) are filled; 'none' leaves them open for the solver to skip
+        type: string
+        enum: [linear, cubic, none]
+        default: cubic
+      max_gap:
+        description: longest gap (s) that may be filled; a longer gap inside the window is an error
+        type: number
+        exclusiveMinimum: 0
+        default: 0.1
+      lowpass:
+        type: object
+        additionalProperties: false
+        properties:
+          enabled:
+            type: boolean
+            default: false
+          cutoff_hz:
+            description: zero-lag Butterworth cut-off frequency (Hz)
+            type: number
+            exclusiveMinimum: 0
+            default: 6.0
+          order:
+            type: integer
+            minimum: 1
+            maximum: 8
+            default: 4
+        default: {}
+    default: {}
+  cleaning_override:
+    description: per-trial overrides of the global cleaning settings (no defaults here)
+    type: object
+    additionalProperties: false
+    properties:
+      gap_fill: {type: string, enum: [linear, cubic, none]}
+      max_gap: {type: number, exclusiveMinimum: 0}
+      lowpass:
+        type: object
+        additionalProperties: false
+        properties:
+          enabled: {type: boolean}
+          cutoff_hz: {type: number, exclusiveMinimum: 0}
+          order: {type: integer, minimum: 1, maximum: 8}
+properties:
+  trials:
+    description: one entry per recording; the name becomes results/<name>/
+    type: object
+    minProperties: 1
+    propertyNames:
+      pattern: "^[A-Za-z0-9_-]+$"
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [file, window, markers, shoulder, vertical, subject]
+      properties:
+        file:
+          description: the recording, relative to the project root or absolute
+          type: string
+          minLength: 1
+        format:
+          description: file format; if absent, taken from the extension (.csv, .c3d, .trc)
+          type: string
+          enum: [optitrack_csv, c3d, trc]
+        window:
+          description: analysed time window [start, end] in s from the first sample, both ends included
+          type: array
+          items: {type: number, minimum: 0}
+          minItems: 2
+          maxItems: 2
+        markers:
+          description: the file's label for each model marker
+          type: object
+          additionalProperties: false
+          required: [el_in, el_out, el_tip, wr_th, wr_pi, hand]
+          properties:
+            el_in: {$ref: "#/definitions/label"}
+            el_out: {$ref: "#/definitions/label"}
+            el_tip: {$ref: "#/definitions/label"}
+            wr_th: {$ref: "#/definitions/label"}
+            wr_pi: {$ref: "#/definitions/label"}
+            hand: {$ref: "#/definitions/label"}
+        shoulder:
+          description: labels whose centroid is the fixed shoulder centre
+          type: array
+          items: {$ref: "#/definitions/label"}
+          minItems: 1
+        vertical:
+          description: the lab's up axis (gravity points the other way)
+          type: string
+          enum: ["+x", "-x", "+y", "-y", "+z", "-z"]
+        subject:
+          type: object
+          additionalProperties: false
+          required: [height, mass]
+          properties:
+            height:
+              description: body height (m)
+              type: number
+              minimum: 0.5
+              maximum: 2.5
+            mass:
+              description: body mass (kg)
+              type: number
+              minimum: 10
+              maximum: 300
+        hand_offset:
+          description: rigid offset (m, lab frame) subtracted from the hand marker
+          type: array
+          items: {type: number}
+          minItems: 3
+          maxItems: 3
+          default: [0.0, 0.0, 0.0]
+        truth:
+          description: optional ground-truth file (tab-separated; see README)
+          type: string
+          minLength: 1
+        cleaning:
+          $ref: "#/definitions/cleaning_override"
+  cleaning:
+    $ref: "#/definitions/cleaning"
+  sta:
+    type: object
+    additionalProperties: false
+    properties:
+      pairs:
+        description: marker pairs on one rigid segment whose distance should be constant (Table 1)
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [a, b]
+          properties:
+            a: {type: string, enum: [el_in, el_out, el_tip, wr_th, wr_pi, hand]}
+            b: {type: string, enum: [el_in, el_out, el_tip, wr_th, wr_pi, hand]}
+            name: {type: string}
+        default:
+          - {a: el_in, b: el_out, name: "Lateral/medial epicondyl"}
+          - {a: el_tip, b: wr_pi, name: "elbow tip/ulnar styloid"}
+          - {a: el_tip, b: wr_th, name: "elbow tip/radial styloid"}
+          - {a: wr_pi, b: wr_th, name: "ulnar/radial styloid"}
+    default: {}
+required: [trials]

@@ -1,0 +1,262 @@
+"""Configuration: validation against ``config/schema.yaml`` and typed settings.
+
+The Snakefile calls :func:`validate_config` once at parse time; rules hand each script only the
+settings of its own trial (never the whole config), and the scripts build the frozen dataclasses
+below from them.  Every error is a :class:`~armocap.errors.ConfigError` naming the trial and the
+field, with the closest valid key for a misspelt one.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import jsonschema
+import numpy as np
+import yaml
+
+from armocap import MODEL_MARKERS
+from armocap.errors import ConfigError
+
+VERTICAL_AXES = {"+x": 0, "-x": 0, "+y": 1, "-y": 1, "+z": 2, "-z": 2}
+STANDARD_GRAVITY = 9.81
+"""m/s^2, the value the design notes prescribe (rounded standard gravity)."""
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Read a YAML file; a syntax error is a ConfigError naming the file."""
+    path = Path(path)
+    try:
+        return yaml.safe_load(path.read_text())
+    except FileNotFoundError as exc:
+        raise ConfigError("file not found", file=path) from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"not valid YAML: {exc}", file=path) from exc
+
+
+def _validator_with_defaults(schema: Mapping[str, Any]) -> jsonschema.protocols.Validator:
+    """A Draft 7 validator that also fills in the schema's defaults (in place)."""
+    base = jsonschema.Draft7Validator
+    validate_properties = base.VALIDATORS["properties"]
+    definitions = schema.get("definitions", {})
+
+    def set_defaults(validator, properties, instance, schema):  # type: ignore[no-untyped-def]
+        if isinstance(instance, dict):
+            for name, sub in properties.items():
+                if "default" in sub and name not in instance:
+                    instance[name] = copy.deepcopy(sub["default"])
+                elif "$ref" in sub and name not in instance:
+                    resolved = definitions.get(sub["$ref"].rsplit("/", 1)[-1], {})
+                    if "default" in resolved:
+                        instance[name] = copy.deepcopy(resolved["default"])
+        yield from validate_properties(validator, properties, instance, schema)
+
+    extended = jsonschema.validators.extend(base, {"properties": set_defaults})
+    return extended(schema)
+
+
+def _schema_keys_at(schema: Mapping[str, Any], path: Iterable[Any]) -> list[str]:
+    """The valid property names of the schema node that the instance path points into."""
+    node: Any = schema
+    defs = schema.get("definitions", {})
+
+    def deref(n: Any) -> Any:
+        while isinstance(n, Mapping) and "$ref" in n:
+            n = defs[n["$ref"].split("/")[-1]]
+        return n
+
+    node = deref(node)
+    for part in path:
+        if not isinstance(node, Mapping):
+            return []
+        props = node.get("properties", {})
+        if isinstance(part, str) and part in props:
+            node = deref(props[part])
+        elif isinstance(part, int) and "items" in node:
+            node = deref(node["items"])
+        elif isinstance(node.get("additionalProperties"), Mapping):
+            node = deref(node["additionalProperties"])
+        else:
+            return []
+    return list(deref(node).get("properties", {})) if isinstance(node, Mapping) else []
+
+
+def _describe(error: jsonschema.ValidationError, schema: Mapping[str, Any], file: str | None) -> ConfigError:
+    path = list(error.absolute_path)
+    trial = path[1] if len(path) >= 2 and path[0] == "trials" and isinstance(path[1], str) else None
+    field_name = ".".join(str(p) for p in path) or "<top level>"
+    if error.validator == "additionalProperties":
+        valid = _schema_keys_at(schema, path)
+        extra = sorted(set(error.instance) - set(valid)) if isinstance(error.instance, Mapping) else []
+        hints = []
+        for key in extra:
+            close = difflib.get_close_matches(key, valid, n=1, cutoff=0.5)
+            hint = f"unknown key '{key}'"
+            hint += f" (did you mean '{close[0]}'?)" if close else f" (valid keys: {', '.join(valid)})"
+            hints.append(hint)
+        key_field = f"{field_name}.{extra[0]}" if extra and path else (extra[0] if extra else field_name)
+        return ConfigError("; ".join(hints) or error.message, trial=trial, file=file, field=key_field)
+    if error.validator in ("pattern", "propertyNames") and path == ["trials"]:
+        return ConfigError(
+            f"trial names may contain only letters, digits, '_' and '-': {error.message}",
+            trial=str(error.instance),
+            file=file,
+            field=field_name,
+        )
+    if error.validator == "enum":
+        close = difflib.get_close_matches(str(error.instance), [str(v) for v in error.validator_value], n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        return ConfigError(
+            f"{error.instance!r} is not one of {error.validator_value}{hint}",
+            trial=trial,
+            file=file,
+            field=field_name,
+        )
+    return ConfigError(error.message, trial=trial, file=file, field=field_name)
+
+
+def validate_config(
+    config: dict[str, Any], schema_path: str | Path, *, file: str | None = None
+) -> dict[str, Any]:
+    """Validate ``config`` against the schema, fill in defaults (in place) and check consistency.
+
+    Returns the same (now completed) dictionary.  Raises ConfigError on the first problem, with
+    the trial, the config file (if given) and the dotted field path.
+    """
+    schema = load_yaml(schema_path)
+    if not isinstance(config, dict):
+        raise ConfigError("the configuration must be a mapping", file=file)
+    validator = _validator_with_defaults(schema)
+    errors = sorted(validator.iter_errors(config), key=lambda e: (len(list(e.absolute_path)), str(e.path)))
+    if errors:
+        raise _describe(errors[0], schema, file)
+    for name, trial in config["trials"].items():
+        w = trial["window"]
+        if not w[0] < w[1]:
+            raise ConfigError(
+                f"the window must run forward, got start {w[0]} s >= end {w[1]} s",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.window",
+            )
+    return config
+
+
+@dataclass(frozen=True)
+class LowpassSettings:
+    """Zero-lag Butterworth low-pass filter (off by default: the paper used raw positions)."""
+
+    enabled: bool = False
+    cutoff_hz: float = 6.0
+    order: int = 4
+
+
+@dataclass(frozen=True)
+class CleaningSettings:
+    """How gaps are handled and whether positions are filtered.
+
+    Attributes
+    ----------
+    gap_fill
+        ``linear``, ``cubic`` or ``none`` (gaps left open, NaN, for the solver to skip).
+    max_gap
+        Longest fillable gap (s); a longer gap inside the window is an error.
+    lowpass
+        Optional zero-lag low-pass filter.
+    """
+
+    gap_fill: str = "cubic"
+    max_gap: float = 0.1
+    lowpass: LowpassSettings = field(default_factory=LowpassSettings)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "CleaningSettings":
+        lp = d.get("lowpass", {}) or {}
+        return cls(
+            gap_fill=str(d.get("gap_fill", "cubic")),
+            max_gap=float(d.get("max_gap", 0.1)),
+            lowpass=LowpassSettings(
+                enabled=bool(lp.get("enabled", False)),
+                cutoff_hz=float(lp.get("cutoff_hz", 6.0)),
+                order=int(lp.get("order", 4)),
+            ),
+        )
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """One trial's settings (the ``trials.<name>`` entry, with defaults filled in).
+
+    ``file`` and ``truth`` are resolved against ``root`` (the project root) when relative.
+    """
+
+    name: str
+    file: Path
+    window: tuple[float, float]
+    markers: Mapping[str, str]
+    shoulder: tuple[str, ...]
+    vertical: str
+    height: float
+    mass: float
+    format: str | None = None
+    hand_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    truth: Path | None = None
+
+    @classmethod
+    def from_dict(cls, name: str, d: Mapping[str, Any], root: str | Path = ".") -> "TrialConfig":
+        root = Path(root)
+
+        def resolve(p: str) -> Path:
+            path = Path(p)
+            return path if path.is_absolute() else root / path
+
+        try:
+            missing = [m for m in MODEL_MARKERS if m not in d["markers"]]
+            if missing:
+                raise ConfigError(
+                    f"no label given for model marker(s) {', '.join(missing)}",
+                    trial=name,
+                    field=f"trials.{name}.markers",
+                )
+            return cls(
+                name=name,
+                file=resolve(d["file"]),
+                window=(float(d["window"][0]), float(d["window"][1])),
+                markers={m: str(d["markers"][m]) for m in MODEL_MARKERS},
+                shoulder=tuple(str(s) for s in d["shoulder"]),
+                vertical=str(d["vertical"]),
+                height=float(d["subject"]["height"]),
+                mass=float(d["subject"]["mass"]),
+                format=d.get("format"),
+                hand_offset=tuple(float(x) for x in d.get("hand_offset", (0.0, 0.0, 0.0))),  # type: ignore[arg-type]
+                truth=resolve(d["truth"]) if d.get("truth") else None,
+            )
+        except KeyError as exc:
+            raise ConfigError(f"missing key {exc}", trial=name, field=f"trials.{name}.{exc.args[0]}") from exc
+
+    def gravity(self, g: float = STANDARD_GRAVITY) -> np.ndarray:
+        """Gravity vector in the lab frame (m/s^2), pointing down the configured vertical axis."""
+        return gravity_vector(self.vertical, g)
+
+
+def gravity_vector(vertical: str, g: float = STANDARD_GRAVITY) -> np.ndarray:
+    """Gravity (m/s^2) for the lab's up axis ``vertical`` (one of +x -x +y -y +z -z)."""
+    if vertical not in VERTICAL_AXES:
+        raise ConfigError(f"vertical axis must be one of {sorted(VERTICAL_AXES)}, got {vertical!r}", field="vertical")
+    v = np.zeros(3)
+    v[VERTICAL_AXES[vertical]] = -g if vertical.startswith("+") else g
+    return v
+
+
+def merged_cleaning(global_cleaning: Mapping[str, Any], trial: Mapping[str, Any]) -> dict[str, Any]:
+    """The global cleaning settings with a trial's own overrides applied (one level deep)."""
+    out = copy.deepcopy(dict(global_cleaning))
+    for key, value in (trial.get("cleaning") or {}).items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = {**out[key], **value}
+        else:
+            out[key] = value
+    return out

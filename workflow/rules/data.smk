@@ -1,0 +1,81 @@
+# Data: the shipped synthetic trial, marker cleaning, soft-tissue distance statistics (Table 1).
+
+
+rule synthetic_trial:
+    """Regenerate the shipped synthetic steering trial (deterministic; run with --forcerun)."""
+    output:
+        csv="data/raw/steering_quarter_turn.csv",
+        truth="data/raw/steering_quarter_turn.truth.tsv",
+    log:
+        "results/logs/synthetic_trial.log",
+    benchmark:
+        "results/benchmarks/synthetic_trial.tsv"
+    params:
+        code=code_hash("synth"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/synthetic_trial.py"
+
+
+rule clean:
+    """Window, metres, model marker names, shoulder centre; gaps found and filled; optional low-pass."""
+    input:
+        raw=raw_file,
+    output:
+        table="results/{trial}/markers_clean.tsv",
+        summary="results/{trial}/cleaning.json",
+    log:
+        "results/{trial}/logs/clean.log",
+    benchmark:
+        "results/{trial}/benchmarks/clean.tsv"
+    params:
+        trial="{trial}",
+        entry=lambda w: trial_entry(w.trial),
+        cleaning=lambda w: trial_cleaning(w.trial),
+        code=code_hash("cleaning"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/clean.py"
+
+
+rule sta_stats:
+    """Table 1: mean and standard deviation of distances between markers on one rigid segment."""
+    input:
+        clean="results/{trial}/markers_clean.tsv",
+    output:
+        table=report(
+            "results/{trial}/sta_distances.tsv",
+            caption="../../report/sta_table.rst",
+            category="{trial}",
+            subcategory="1 Data and soft-tissue artefacts",
+            labels={"trial": "{trial}", "item": "Table 1 (data)"},
+        ),
+        series="results/{trial}/sta_series.tsv",
+        png=report(
+            "results/{trial}/figures/sta_distances.png",
+            caption="../../report/sta_figure.rst",
+            category="{trial}",
+            subcategory="1 Data and soft-tissue artefacts",
+            labels={"trial": "{trial}", "item": "Table 1 (figure)"},
+        ),
+        svg="results/{trial}/figures/sta_distances.svg",
+    log:
+        "results/{trial}/logs/sta_stats.log",
+    benchmark:
+        "results/{trial}/benchmarks/sta_stats.tsv"
+    params:
+        trial="{trial}",
+        pairs=config["sta"]["pairs"],
+        code=code_hash("sta", "figures"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/sta_stats.py"

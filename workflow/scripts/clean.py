@@ -1,0 +1,16 @@
+"""Rule clean: read the trial's recording and write markers_clean.tsv and cleaning.json."""
+
+from armocap.cleaning import clean_trial
+from armocap.config import CleaningSettings, TrialConfig
+from armocap.files import write_json_atomic, write_tsv_atomic
+from armocap.logs import step_log
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], f"clean {sm.params.trial}") as log:
+    trial = TrialConfig.from_dict(sm.params.trial, sm.params.entry)
+    table, report = clean_trial(trial, CleaningSettings.from_dict(sm.params.cleaning))
+    for line in report.lines():
+        log.info(line)
+    write_tsv_atomic(sm.output.table, table)
+    write_json_atomic(sm.output.summary, report.to_dict())
