@@ -48,5 +48,6 @@ def final_targets():
         targets += [
             f"results/{t}/markers_clean.tsv",
             f"results/{t}/sta_distances.tsv",
+            f"results/{t}/model.json",
         ]
     return targets

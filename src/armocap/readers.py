@@ -1,0 +1,978 @@
+"""Readers for optical motion-capture recordings.
+
+Three formats are read into one tidy table (:class:`Recording`):
+
+``optitrack_csv``
+    OptiTrack Motive CSV export (Format Version 1.21 .. 1.25, Motive 1.x/2.x/3.x): a first line of
+    comma-separated ``key,value`` header pairs, an empty line, the description rows ``Type``,
+    ``Name``, ``ID`` (Motive 3 may add ``Parent``), the component row (``Rotation``, ``Position``,
+    ``Mean Marker Error``, ``Marker Quality``), the axis row ``Frame,Time (Seconds),X,Y,Z,...``
+    and the data rows; occluded samples are empty cells.
+``c3d``
+    C3D (integer or float storage), read with :mod:`ezc3d`.
+``trc``
+    OpenSim / Motion Analysis TRC (``PathFileType 4``), tab-separated.
+
+Every problem with a file raises :class:`~armocap.errors.DataError` naming the trial, the file and
+the header field, column or marker involved.
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import io
+import os
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import pandas as pd
+
+from armocap.errors import DataError
+
+FORMATS: tuple[str, ...] = ("optitrack_csv", "c3d", "trc")
+"""The recording formats :func:`read_recording` understands."""
+
+EXTENSIONS: dict[str, str] = {".csv": "optitrack_csv", ".c3d": "c3d", ".trc": "trc"}
+"""File extension (lower case) -> format, used when no format is given."""
+
+LENGTH_UNITS: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
+"""Length unit -> metres per unit."""
+
+RATE_TOLERANCE = 0.01
+"""Largest relative disagreement allowed between the header frame rate and the time column."""
+
+_UNIT_NAMES = {"millimeters": "mm", "centimeters": "cm", "meters": "m", "millimetres": "mm",
+               "centimetres": "cm", "metres": "m", "mm": "mm", "cm": "cm", "m": "m"}
+_C3D_ERRORS = (RuntimeError, OSError, ValueError, IndexError, TypeError, MemoryError)
+_PARSE_ERRORS = (ValueError, IndexError, KeyError, TypeError, OSError, UnicodeError,
+                 csv.Error)
+
+
+# --------------------------------------------------------------------------------------------
+# The recording
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """One motion-capture recording as a tidy long table.
+
+    Attributes
+    ----------
+    data
+        Columns ``frame`` (int64, 0-based index in file order), ``t`` (float64, s, the file's own
+        clock), ``label`` (str), ``x``, ``y``, ``z`` (float64, m, NaN where occluded); sorted by
+        frame, then by label in file order; ``n_frames * n_labels`` rows.
+    rate
+        Frame rate in Hz from the header (cross-checked against the time column).
+    labels
+        Marker labels in file order.
+    path
+        The file read.
+    format
+        One of :data:`FORMATS`.
+    source_units
+        The length unit the file declared: ``'mm'``, ``'cm'`` or ``'m'``.
+    meta
+        Anything else useful from the header (take name, software, rigid bodies, analog data...).
+        ``meta['trial']`` is the trial name given to the reader, if any.
+    """
+
+    data: pd.DataFrame
+    rate: float
+    labels: tuple[str, ...]
+    path: Path
+    format: str
+    source_units: str
+    meta: dict[str, Any]
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return len(self.data) // max(len(self.labels), 1)
+
+    def times(self) -> np.ndarray:
+        """Time of each frame.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n_frames,), s, the file's own clock.
+        """
+        return self.data["t"].to_numpy(dtype=np.float64)[:: len(self.labels)].copy()
+
+    def positions(self, labels: Sequence[str]) -> np.ndarray:
+        """Marker positions for the given labels.
+
+        Parameters
+        ----------
+        labels
+            Marker labels, in the order wanted (a single string is taken as one label).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n_frames, len(labels), 3), m, NaN where the marker is occluded.
+
+        Raises
+        ------
+        DataError
+            A label is not in the recording; the message lists the labels present and the
+            closest match.
+        """
+        wanted = [labels] if isinstance(labels, str) else list(labels)
+        index = {label: i for i, label in enumerate(self.labels)}
+        for label in wanted:
+            if label not in index:
+                hint = _closest_hint(label, self.labels)
+                raise DataError(
+                    f"marker '{label}' is not in this recording{hint}; "
+                    f"labels present: {', '.join(self.labels)}",
+                    trial=self.meta.get("trial"),
+                    file=self.path,
+                    field=label,
+                )
+        xyz = self.data[["x", "y", "z"]].to_numpy(dtype=np.float64)
+        xyz = xyz.reshape(self.n_frames, len(self.labels), 3)
+        return xyz[:, [index[label] for label in wanted], :].copy()
+
+
+# --------------------------------------------------------------------------------------------
+# Public entry points
+# --------------------------------------------------------------------------------------------
+
+
+def detect_format(
+    path: str | os.PathLike[str], format: str | None = None, *, trial: str | None = None
+) -> str:
+    """Decide the format of a recording file.
+
+    Parameters
+    ----------
+    path
+        The recording file.
+    format
+        An explicit format (one of :data:`FORMATS`); it wins over the extension.
+    trial
+        Trial name for error messages.
+
+    Returns
+    -------
+    str
+        One of :data:`FORMATS`.
+
+    Raises
+    ------
+    DataError
+        The explicit format is unknown, or the extension is not one of :data:`EXTENSIONS`.
+    """
+    if format is not None:
+        if format in FORMATS:
+            return format
+        raise DataError(
+            f"unknown recording format '{format}'{_closest_hint(format, FORMATS)}; "
+            f"known formats: {', '.join(FORMATS)}",
+            trial=trial,
+            file=path,
+            field="format",
+        )
+    suffix = Path(path).suffix.lower()
+    if suffix in EXTENSIONS:
+        return EXTENSIONS[suffix]
+    known = ", ".join(f"{ext} ({fmt})" for ext, fmt in EXTENSIONS.items())
+    raise DataError(
+        f"cannot tell the recording format from the extension '{suffix or '(none)'}'; "
+        f"use one of {known} or give the format explicitly",
+        trial=trial,
+        file=path,
+        field="format",
+    )
+
+
+def read_recording(
+    path: str | os.PathLike[str], format: str | None = None, *, trial: str | None = None
+) -> Recording:
+    """Read a motion-capture recording.
+
+    Parameters
+    ----------
+    path
+        The recording file.
+    format
+        One of :data:`FORMATS`; by default taken from the extension (:func:`detect_format`).
+    trial
+        Trial name, used in error messages and kept as ``meta['trial']``.
+
+    Returns
+    -------
+    Recording
+        Positions in metres, NaN where occluded.
+
+    Raises
+    ------
+    DataError
+        The file is missing, empty, of an unknown format, malformed or inconsistent.
+    """
+    path = Path(path)
+    fmt = detect_format(path, format, trial=trial)
+    _check_file(path, trial)
+    readers = {"optitrack_csv": _read_optitrack_csv, "c3d": _read_c3d, "trc": _read_trc}
+    try:
+        recording = readers[fmt](path)
+    except DataError as error:
+        raise error.with_context(trial=trial, file=path) from error
+    except _PARSE_ERRORS as error:  # a case the checks above did not foresee: keep the context
+        raise DataError(
+            f"could not read the file as {fmt}: {type(error).__name__}: {error}",
+            trial=trial,
+            file=path,
+            field="format",
+        ) from error
+    recording.meta["trial"] = trial
+    return recording
+
+
+# --------------------------------------------------------------------------------------------
+# Shared helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _closest_hint(word: str, choices: Sequence[str]) -> str:
+    """Return ``" (closest match: 'x')"`` for the closest of ``choices`` to ``word``, or ``""``."""
+    match = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.0)
+    return f" (closest match: '{match[0]}')" if match else ""
+
+
+def _check_file(path: Path, trial: str | None) -> None:
+    """Raise DataError unless ``path`` is an existing, non-empty regular file."""
+    if not path.exists():
+        raise DataError("file not found; check the path in the config", trial=trial, file=path,
+                        field="path")
+    if not path.is_file():
+        raise DataError("path is not a regular file", trial=trial, file=path, field="path")
+    if path.stat().st_size == 0:
+        raise DataError("file is empty (0 bytes); re-export the recording", trial=trial,
+                        file=path, field="path")
+
+
+def _read_text(path: Path) -> str:
+    """Read a text export (UTF-8 with optional BOM, else Latin-1); refuse binary files."""
+    raw = path.read_bytes()
+    if b"\x00" in raw[:65536]:
+        raise DataError("file is binary, not a text export; check the format", field="format")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")
+    if not text.strip():
+        raise DataError("file holds only white space; re-export the recording", field="path")
+    return text
+
+
+def _tidy(times: np.ndarray, labels: Sequence[str], xyz_m: np.ndarray) -> pd.DataFrame:
+    """Build the tidy long table.
+
+    Parameters
+    ----------
+    times
+        Shape (n_frames,), s.
+    labels
+        n_labels marker labels.
+    xyz_m
+        Shape (n_frames, n_labels, 3), m.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns frame, t, label, x, y, z (see :class:`Recording`).
+    """
+    n_frames, n_labels = xyz_m.shape[:2]
+    return pd.DataFrame(
+        {
+            "frame": np.repeat(np.arange(n_frames, dtype=np.int64), n_labels),
+            "t": np.repeat(np.asarray(times, dtype=np.float64), n_labels),
+            "label": np.tile(np.array(list(labels), dtype=object), n_frames),
+            "x": xyz_m[:, :, 0].reshape(-1).astype(np.float64),
+            "y": xyz_m[:, :, 1].reshape(-1).astype(np.float64),
+            "z": xyz_m[:, :, 2].reshape(-1).astype(np.float64),
+        }
+    )
+
+
+def _parse_rate(value: str | float | None, field: str) -> float:
+    """Parse a frame rate in Hz; raise DataError unless it is a finite positive number."""
+    try:
+        rate = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise DataError(f"frame rate '{value}' is not a number", field=field) from None
+    if not np.isfinite(rate) or rate <= 0:
+        raise DataError(f"frame rate must be a positive number of Hz, got '{value}'", field=field)
+    return rate
+
+
+def _check_unique(labels: Sequence[str], field: str) -> None:
+    """Raise DataError if a label occurs twice."""
+    seen: set[str] = set()
+    for label in labels:
+        if label in seen:
+            raise DataError(f"marker label '{label}' occurs more than once; labels must be unique",
+                            field=field)
+        seen.add(label)
+
+
+def _check_time_column(times: np.ndarray, rate: float, lines: np.ndarray, *, time_field: str,
+                       rate_field: str) -> None:
+    """Check that times increase strictly and agree with the header frame rate.
+
+    Parameters
+    ----------
+    times
+        Shape (n_frames,), s.
+    rate
+        Header frame rate, Hz.
+    lines
+        Shape (n_frames,), the 1-based line of each frame in the file.
+    time_field, rate_field
+        Names of the time column and of the header rate field, for messages.
+
+    Notes
+    -----
+    The rate is accepted if either the median step or the mean step over the whole recording is
+    within :data:`RATE_TOLERANCE` of ``1/rate``: the median is robust to dropped frames, the mean
+    to time stamps rounded to few decimals.
+    """
+    if times.size < 2:
+        return
+    steps = np.diff(times)
+    bad = np.flatnonzero(steps <= 0)
+    if bad.size:
+        pairs = "; ".join(
+            f"frames {i} and {i + 1} (lines {lines[i]} and {lines[i + 1]}): "
+            f"{times[i]:.6g} s then {times[i + 1]:.6g} s"
+            for i in bad[:3]
+        )
+        more = f" and {bad.size - 3} more" if bad.size > 3 else ""
+        kind = "duplicated" if np.all(steps[bad] == 0) else "duplicated or decreasing"
+        raise DataError(f"{kind} time stamps at {pairs}{more}; time must increase strictly",
+                        field=time_field)
+    median_dt = float(np.median(steps))
+    mean_dt = float((times[-1] - times[0]) / (times.size - 1))
+    expected = 1.0 / rate
+    if min(abs(median_dt - expected), abs(mean_dt - expected)) > RATE_TOLERANCE * expected:
+        raise DataError(
+            f"the header says {rate:g} Hz (step {expected * 1e3:.4g} ms) but the time column "
+            f"'{time_field}' steps by a median of {median_dt * 1e3:.4g} ms "
+            f"({1.0 / median_dt:.4g} Hz); fix the header or re-export the recording",
+            field=rate_field,
+        )
+
+
+def _to_numbers(cells: np.ndarray, names: Sequence[str], fields: Sequence[str],
+                lines: np.ndarray, columns: np.ndarray,
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Convert a block of text cells to numbers.
+
+    Parameters
+    ----------
+    cells
+        Shape (n_rows, n_cols), str.
+    names
+        n_cols column descriptions for messages (e.g. ``"RElbowIn X"``).
+    fields
+        n_cols error fields (e.g. the marker label ``"RElbowIn"``).
+    lines
+        Shape (n_rows,), 1-based file line of each row.
+    columns
+        Shape (n_cols,), 1-based column number of each cell in its row.
+
+    Returns
+    -------
+    values
+        Shape (n_rows, n_cols), float64, NaN for empty cells and for ``nan`` text.
+    empty
+        Shape (n_rows, n_cols), bool, the cell is empty.
+    nan_text
+        Shape (n_rows, n_cols), bool, the cell says ``nan``.
+
+    Raises
+    ------
+    DataError
+        A cell is not a number (names the column, line and text).
+    """
+    stripped = np.char.strip(cells.astype(str))
+    empty = stripped == ""
+    try:
+        values = np.where(empty, "nan", stripped).astype(np.float64)
+    except ValueError:
+        for (row, col), text in np.ndenumerate(stripped):
+            if text == "":
+                continue
+            try:
+                float(text)
+            except ValueError:
+                raise DataError(
+                    f"'{text}' in column '{names[col]}' (column {columns[col]}) at line "
+                    f"{lines[row]} is not a number",
+                    field=fields[col],
+                ) from None
+        raise  # unreachable: astype failed, so some cell does not parse
+    nan_text = np.isnan(values) & ~empty
+    return values, empty, nan_text
+
+
+def _frame_and_time(cells: np.ndarray, lines: np.ndarray, frame_field: str, time_field: str
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Parse the first two columns (file frame number, time in s) of a data block.
+
+    Parameters
+    ----------
+    cells
+        Shape (n_rows, n_cols >= 2), str.
+    lines
+        Shape (n_rows,), 1-based line numbers.
+    frame_field, time_field
+        Header names of the two columns.
+
+    Returns
+    -------
+    frames, times
+        Shape (n_rows,) each, float64.
+    """
+    names = [frame_field, time_field]
+    values, empty, nan_text = _to_numbers(cells[:, :2], names, names, lines, np.array([1, 2]))
+    bad = empty | nan_text | ~np.isfinite(values)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise DataError(f"column '{names[col]}' has no valid number at line {lines[row]}",
+                        field=names[col])
+    return values[:, 0], values[:, 1]
+
+
+def _assemble_xyz(values: np.ndarray, empty: np.ndarray, nan_text: np.ndarray,
+                  labels: Sequence[str], lines: np.ndarray, *, nan_is_gap: bool) -> np.ndarray:
+    """Check gaps and non-finite values of X/Y/Z triples and return positions.
+
+    Parameters
+    ----------
+    values, empty, nan_text
+        Shape (n_rows, 3 * n_labels), from :func:`_to_numbers`, columns X, Y, Z per label.
+    labels
+        n_labels marker labels.
+    lines
+        Shape (n_rows,), 1-based line numbers.
+    nan_is_gap
+        Whether a triple of ``nan`` texts marks a gap (TRC writers do this); otherwise only
+        empty cells mark gaps.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n_rows, n_labels, 3), in the file's units, NaN in gaps.
+    """
+    n_rows = values.shape[0]
+    shape = (n_rows, len(labels), 3)
+    v, e, nt = values.reshape(shape), empty.reshape(shape), nan_text.reshape(shape)
+    inf = np.isinf(v)
+    missing = e | nt if nan_is_gap else e
+    problems = [
+        (inf, "non-finite coordinate 'inf'"),
+        (np.zeros_like(nt) if nan_is_gap else nt,
+         "non-finite coordinate 'nan' written as text; occluded samples must be empty cells"),
+        (missing.any(axis=2) & ~missing.all(axis=2),
+         "only some of X, Y, Z are present; a sample must be complete or entirely empty"),
+    ]
+    for mask, message in problems:
+        hits = np.argwhere(mask.reshape(n_rows, len(labels), -1).any(axis=2))
+        if hits.size:
+            row, lab = hits[0]
+            raise DataError(f"{message} (marker '{labels[lab]}', line {lines[row]})",
+                            field=labels[lab])
+    return np.where(missing, np.nan, v)
+
+
+def _unit_from_name(text: str, table: dict[str, str], field: str) -> str:
+    """Map a unit name to 'mm'/'cm'/'m' or raise DataError saying it is not a length."""
+    key = text.strip().lower()
+    if key in table:
+        return table[key]
+    raise DataError(
+        f"unit '{text}' is not a length unit; positions must be in millimetres, centimetres or "
+        f"metres", field=field)
+
+
+# --------------------------------------------------------------------------------------------
+# OptiTrack Motive CSV
+# --------------------------------------------------------------------------------------------
+
+
+def _csv_rows(text: str) -> list[tuple[int, list[str]]]:
+    """Split CSV text into (1-based line number, cells) rows; blank lines give empty lists."""
+    reader = csv.reader(io.StringIO(text, newline=""))
+    rows = []
+    for cells in reader:
+        rows.append((reader.line_num, cells))
+    return rows
+
+
+def _motive_header(cells: list[str]) -> dict[str, str]:
+    """Parse the first line of a Motive export into key -> value, checking it is one."""
+    first = cells[0].strip() if cells else ""
+    if first != "Format Version":
+        for delimiter, name in ((";", "semicolon"), ("\t", "tab")):
+            if delimiter in first:
+                raise DataError(
+                    f"the file is {name}-separated, but Motive CSV exports are comma-separated; "
+                    f"re-export from Motive (or convert the delimiter to ',')",
+                    field="delimiter",
+                )
+    if first != "Format Version":
+        raise DataError(
+            f"not an OptiTrack Motive CSV export: the first line must begin with "
+            f"'Format Version', found '{first[:40]}'; export with 'Header information' enabled",
+            field="Format Version",
+        )
+    header: dict[str, str] = {}
+    for i in range(0, len(cells) - 1, 2):
+        key = cells[i].strip()
+        if key:
+            header[key] = cells[i + 1].strip()
+    return header
+
+
+def _motive_layout(rows: list[tuple[int, list[str]]]) -> tuple[dict[str, list[str]], int]:
+    """Find the description rows and the axis row of a Motive export.
+
+    Returns
+    -------
+    described
+        Row key -> cells: 'Type', 'Name', 'ID' (and 'Parent' when present), 'component' (the
+        Rotation/Position row) and 'axis' (the ``Frame,Time (Seconds),X,...`` row).
+    first_data
+        Index in ``rows`` of the first data row.
+    """
+    described: dict[str, list[str]] = {}
+    unnamed: list[str] | None = None
+    for index in range(1, len(rows)):
+        _, cells = rows[index]
+        if not cells or not any(c.strip() for c in cells):
+            continue
+        if cells[0].strip() == "Frame":
+            if len(cells) < 2 or not cells[1].strip().startswith("Time"):
+                raise DataError("the axis row must begin with 'Frame,Time (Seconds)'",
+                                field="Time (Seconds)")
+            described["axis"] = cells
+            if unnamed is not None:
+                described["component"] = unnamed
+            for key in ("Type", "Name", "component"):
+                if key not in described:
+                    what = "the Rotation/Position row" if key == "component" else f"the '{key}' row"
+                    raise DataError(f"malformed Motive header: {what} is missing above the "
+                                    f"'Frame,Time (Seconds)' row", field=key)
+            return described, index + 1
+        key = cells[1].strip() if len(cells) > 1 and not cells[0].strip() else ""
+        if key:
+            described[key] = cells
+        elif not cells[0].strip():
+            unnamed = cells
+        else:
+            break
+    raise DataError(
+        "malformed Motive header: no 'Frame,Time (Seconds),X,Y,Z,...' row found after the "
+        "Type/Name/ID rows; the file may be cut or not a Motive export",
+        field="Frame",
+    )
+
+
+def _cell(row: list[str], index: int) -> str:
+    """The stripped cell ``row[index]``, or "" past the end of a short row."""
+    return row[index].strip() if index < len(row) else ""
+
+
+def _motive_columns(described: dict[str, list[str]]) -> dict[tuple[str, str, str], dict[str, int]]:
+    """Group data columns by (type, name, component) -> axis -> column index."""
+    width = len(described["axis"])
+    groups: dict[tuple[str, str, str], dict[str, int]] = {}
+    for j in range(2, width):
+        kind, name, component, axis = (_cell(described.get(key, []), j)
+                                       for key in ("Type", "Name", "component", "axis"))
+        if not kind and not name:
+            continue
+        groups.setdefault((kind, name, component), {})
+        if axis in groups[(kind, name, component)]:
+            raise DataError(f"column {j + 1}: '{kind}' '{name}' has two '{component} {axis}' "
+                            f"columns; names must be unique", field=name)
+        groups[(kind, name, component)][axis] = j
+    return groups
+
+
+def _motive_select(groups: dict[tuple[str, str, str], dict[str, int]]
+                   ) -> tuple[list[str], list[int], dict[str, Any]]:
+    """Choose the labels to return and their X, Y, Z columns.
+
+    Returns "Marker" positions, "Rigid Body" positions (label = rigid body name) and
+    "Rigid Body Marker" solved positions only where no "Marker" of the same name exists.
+
+    Returns
+    -------
+    labels
+        In file order.
+    columns
+        3 column indices (X, Y, Z) per label, flattened.
+    info
+        'rigid_bodies' (name -> its rigid body marker names), 'unlabeled', 'solved_only'
+        (labels taken from "Rigid Body Marker" columns), 'ignored_types'.
+    """
+    positions = sorted(((key, axes) for key, axes in groups.items() if key[2] == "Position"),
+                       key=lambda item: min(item[1].values()))
+    markers = {name for (kind, name, _), _ in positions if kind == "Marker"}
+    chosen: list[tuple[int, str, dict[str, int]]] = []
+    rigid_bodies: dict[str, list[str]] = {}
+    solved_only: list[str] = []
+    ignored: set[str] = set()
+    body = ""
+    for (kind, name, _), axes in positions:
+        if kind == "Rigid Body Marker":  # follows its rigid body; else named "Body:Marker"
+            owner = body or name.split(":", 1)[0]
+            rigid_bodies.setdefault(owner, []).append(name)
+            if name in markers:
+                continue
+            solved_only.append(name)
+        elif kind == "Rigid Body":
+            body = name
+            rigid_bodies.setdefault(name, [])
+        elif kind != "Marker":
+            body = ""
+            ignored.add(kind)
+            continue
+        else:
+            body = ""
+        missing = [a for a in ("X", "Y", "Z") if a not in axes]
+        if missing:
+            raise DataError(f"'{kind}' '{name}' has no Position {'/'.join(missing)} column; the "
+                            f"header is malformed", field=name)
+        chosen.append((min(axes.values()), name, axes))
+    labels = [name for _, name, _ in chosen]
+    _check_unique(labels, field="Name")
+    columns = [axes[a] for _, _, axes in chosen for a in ("X", "Y", "Z")]
+    info = {
+        "rigid_bodies": rigid_bodies,
+        "unlabeled": [lab for lab in labels if lab.startswith("Unlabeled")],
+        "solved_only": solved_only,
+        "ignored_types": sorted(ignored),
+    }
+    return labels, columns, info
+
+
+def _data_block(rows: list[tuple[int, list[str]]], width: int, what: str
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Collect data rows into a (n_rows, width) str array, checking each row is complete.
+
+    Parameters
+    ----------
+    rows
+        (line, cells) data rows; blank rows are skipped.
+    width
+        Number of cells the header announces.
+    what
+        Name of the first column (frame number) for messages.
+
+    Returns
+    -------
+    cells
+        Shape (n_rows, width), str.
+    lines
+        Shape (n_rows,), 1-based line numbers.
+    """
+    kept: list[list[str]] = []
+    lines: list[int] = []
+    for line, cells in rows:
+        if not "".join(cells).strip():
+            continue
+        if len(cells) < width:
+            frame = cells[0].strip() if cells else "?"
+            raise DataError(
+                f"line {line} ({what} {frame}) has {len(cells)} cells but the header has "
+                f"{width}; the row is cut (incomplete export or copy?)",
+                field=what,
+            )
+        if len(cells) > width and any(c.strip() for c in cells[width:]):
+            raise DataError(f"line {line} has {len(cells)} cells but the header has {width}",
+                            field=what)
+        kept.append(cells[:width])
+        lines.append(line)
+    if not kept:
+        raise DataError("the file has a header but no data rows", field=what)
+    return np.array(kept, dtype=str).reshape(len(kept), width), np.array(lines, dtype=np.int64)
+
+
+def _read_optitrack_csv(path: Path) -> Recording:
+    """Read an OptiTrack Motive CSV export (see the module docstring)."""
+    rows = _csv_rows(_read_text(path))
+    header = _motive_header(rows[0][1])
+    if "Length Units" not in header:
+        raise DataError("the header has no 'Length Units' field; export with Motive 1.10 or "
+                        "later, or add e.g. 'Length Units,Millimeters' to the first line",
+                        field="Length Units")
+    units = _unit_from_name(header["Length Units"], _UNIT_NAMES, "Length Units")
+    rate_field = "Export Frame Rate" if header.get("Export Frame Rate") else "Capture Frame Rate"
+    if not header.get(rate_field):
+        raise DataError("the header has neither 'Export Frame Rate' nor 'Capture Frame Rate'",
+                        field="Export Frame Rate")
+    rate = _parse_rate(header[rate_field], rate_field)
+
+    described, first_data = _motive_layout(rows)
+    labels, columns, info = _motive_select(_motive_columns(described))
+    if not labels:
+        raise DataError("no marker or rigid body positions in the export; enable 'Markers' in "
+                        "the CSV export options", field="Type")
+    width = len(described["axis"])
+    cells, lines = _data_block(rows[first_data:], width, "Frame")
+    time_field = described["axis"][1].strip()
+    frames, times = _frame_and_time(cells, lines, "Frame", time_field)
+    _check_time_column(times, rate, lines, time_field=time_field, rate_field=rate_field)
+
+    names = [f"{lab} {a}" for lab in labels for a in ("X", "Y", "Z")]
+    fields = [lab for lab in labels for _ in range(3)]
+    values, empty, nan_text = _to_numbers(cells[:, columns], names, fields, lines,
+                                          np.asarray(columns) + 1)
+    xyz = _assemble_xyz(values, empty, nan_text, labels, lines, nan_is_gap=False)
+    meta: dict[str, Any] = {
+        "header": header,
+        "software": f"OptiTrack Motive (Format Version {header.get('Format Version', '?')})",
+        "format_version": header.get("Format Version"),
+        "take_name": header.get("Take Name"),
+        "capture_frame_rate": header.get("Capture Frame Rate"),
+        "export_frame_rate": header.get("Export Frame Rate"),
+        "capture_start_time": header.get("Capture Start Time"),
+        "total_exported_frames": header.get("Total Exported Frames"),
+        "rotation_type": header.get("Rotation Type"),
+        "coordinate_space": header.get("Coordinate Space"),
+        "first_file_frame": int(frames[0]),
+        **info,
+    }
+    return Recording(
+        data=_tidy(times, labels, xyz * LENGTH_UNITS[units]),
+        rate=rate,
+        labels=tuple(labels),
+        path=path,
+        format="optitrack_csv",
+        source_units=units,
+        meta=meta,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# TRC
+# --------------------------------------------------------------------------------------------
+
+
+def _tab_cells(line: str) -> list[str]:
+    """Split a TRC line on tabs (keeping empty cells); fall back to white space if no tab."""
+    line = line.rstrip("\r\n")
+    return line.split("\t") if "\t" in line else line.split()
+
+
+def _read_trc(path: Path) -> Recording:
+    """Read an OpenSim / Motion Analysis TRC file (``PathFileType 4``)."""
+    text = _read_text(path)
+    lines = text.splitlines()
+    first = lines[0].strip()
+    if not first.startswith("PathFileType"):
+        raise DataError(f"not a TRC file: the first line must begin with 'PathFileType', found "
+                        f"'{first[:40]}'", field="PathFileType")
+    if len(lines) < 5:
+        raise DataError("the TRC header is cut: it needs 5 lines (PathFileType, keys, values, "
+                        "marker names, X/Y/Z)", field="PathFileType")
+    keys = [c.strip() for c in _tab_cells(lines[1])]
+    values = [c.strip() for c in _tab_cells(lines[2])]
+    if "DataRate" not in keys or len(values) < len(keys):
+        delimiter = " (the file seems comma-separated; TRC is tab-separated)" if "," in lines[1] \
+            else ""
+        raise DataError(f"malformed TRC header: line 2 must name DataRate, CameraRate, NumFrames, "
+                        f"NumMarkers, Units ... and line 3 give their values{delimiter}",
+                        field="DataRate")
+    header = dict(zip(keys, values))
+    if not header.get("Units"):
+        raise DataError("the TRC header has no 'Units' value", field="Units")
+    units = _unit_from_name(header["Units"], _UNIT_NAMES, "Units")
+    rate_field = "DataRate" if header.get("DataRate") else "CameraRate"
+    rate = _parse_rate(header.get(rate_field), rate_field)
+
+    name_cells = _tab_cells(lines[3])
+    if not name_cells or not name_cells[0].strip().startswith("Frame"):
+        raise DataError("line 4 of a TRC file must begin with 'Frame#' and 'Time' and name the "
+                        "markers", field="Frame#")
+    labels = [c.strip() for c in name_cells[2:] if c.strip()]
+    if not labels:
+        raise DataError("the TRC file names no markers on line 4", field="NumMarkers")
+    _check_unique(labels, field="Frame#")
+    try:
+        declared_markers = int(float(header.get("NumMarkers", len(labels))))
+        declared_frames = int(float(header["NumFrames"])) if header.get("NumFrames") else None
+    except ValueError:
+        raise DataError("NumMarkers and NumFrames must be whole numbers", field="NumMarkers") \
+            from None
+    if declared_markers != len(labels):
+        raise DataError(f"the header says NumMarkers {declared_markers} but line 4 names "
+                        f"{len(labels)} markers", field="NumMarkers")
+
+    width = 2 + 3 * len(labels)
+    rows = [(number, _tab_cells(line)) for number, line in enumerate(lines[5:], start=6)]
+    cells, line_numbers = _data_block(rows, width, "Frame#")
+    if declared_frames is not None and declared_frames != cells.shape[0]:
+        raise DataError(f"the header says NumFrames {declared_frames} but the file has "
+                        f"{cells.shape[0]} data rows (cut or edited file?)", field="NumFrames")
+    frames, times = _frame_and_time(cells, line_numbers, "Frame#", "Time")
+    _check_time_column(times, rate, line_numbers, time_field="Time", rate_field=rate_field)
+    names = [f"{lab} {a}" for lab in labels for a in ("X", "Y", "Z")]
+    columns = np.arange(2, width)
+    fields = [lab for lab in labels for _ in range(3)]
+    values_, empty, nan_text = _to_numbers(cells[:, 2:], names, fields, line_numbers,
+                                           columns + 1)
+    xyz = _assemble_xyz(values_, empty, nan_text, labels, line_numbers, nan_is_gap=True)
+    meta: dict[str, Any] = {
+        "header": header,
+        "path_file_type": first,
+        "software": "TRC",
+        "camera_rate": header.get("CameraRate"),
+        "orig_data_rate": header.get("OrigDataRate"),
+        "orig_data_start_frame": header.get("OrigDataStartFrame"),
+        "orig_num_frames": header.get("OrigNumFrames"),
+        "first_file_frame": int(frames[0]),
+    }
+    return Recording(
+        data=_tidy(times, labels, xyz * LENGTH_UNITS[units]),
+        rate=rate,
+        labels=tuple(labels),
+        path=path,
+        format="trc",
+        source_units=units,
+        meta=meta,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# C3D
+# --------------------------------------------------------------------------------------------
+
+
+def _c3d_param(c3d: Any, group: str, name: str) -> Any:
+    """Return the value of parameter GROUP:NAME, or None when absent."""
+    parameters = c3d["parameters"]
+    if group in parameters and name in parameters[group]:
+        return parameters[group][name]["value"]
+    return None
+
+
+def _c3d_strings(c3d: Any, group: str, name: str) -> list[str]:
+    """Concatenate GROUP:NAME, GROUP:NAME2, GROUP:NAME3 ... string parameters (stripped)."""
+    out: list[str] = []
+    value = _c3d_param(c3d, group, name)
+    index = 2
+    while value is not None:
+        out.extend(str(v).strip() for v in np.ravel(np.asarray(value, dtype=object)))
+        value = _c3d_param(c3d, group, f"{name}{index}")
+        index += 1
+    return out
+
+
+def _c3d_number(c3d: Any, group: str, name: str) -> float | None:
+    """First value of a numeric parameter GROUP:NAME, or None when absent or empty."""
+    value = _c3d_param(c3d, group, name)
+    if value is None or np.size(value) == 0:
+        return None
+    return float(np.ravel(value)[0])
+
+
+def _c3d_declared_frames(path: Path) -> int | None:
+    """Frames declared by the header of a C3D file (words 4-5), or None if unknown/saturated."""
+    with open(path, "rb") as handle:
+        head = handle.read(512)
+        if len(head) < 12 or head[0] < 2:
+            return None
+        handle.seek((head[0] - 1) * 512 + 3)
+        processor = handle.read(1)
+    order = ">" if processor == bytes([86]) else "<"  # 84 Intel, 85 DEC, 86 MIPS (big-endian)
+    first, last = struct.unpack_from(f"{order}HH", head, 6)
+    if last >= 65535 or last < first:
+        return None
+    return last - first + 1
+
+
+def _read_c3d(path: Path) -> Recording:
+    """Read a C3D file (integer or float storage) with ezc3d."""
+    import ezc3d
+
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except _C3D_ERRORS as error:
+        raise DataError(f"ezc3d could not read the file (truncated or not a C3D file?): {error}",
+                        field="C3D") from error
+
+    labels = _c3d_strings(c3d, "POINT", "LABELS")
+    points = np.asarray(c3d["data"]["points"], dtype=np.float64)
+    n_points, n_frames = points.shape[1], points.shape[2]
+    if n_points == 0:
+        raise DataError("the C3D file holds no 3D points", field="POINT:USED")
+    if len(labels) < n_points:
+        raise DataError(f"{n_points} points but only {len(labels)} labels", field="POINT:LABELS")
+    labels = labels[:n_points]
+    if any(not lab for lab in labels):
+        raise DataError("a point has an empty label", field="POINT:LABELS")
+    _check_unique(labels, field="POINT:LABELS")
+
+    unit_text = _c3d_strings(c3d, "POINT", "UNITS")
+    if not unit_text or not unit_text[0]:
+        raise DataError("the C3D file does not declare POINT:UNITS", field="POINT:UNITS")
+    units = _unit_from_name(unit_text[0], _UNIT_NAMES, "POINT:UNITS")
+    rate_value = _c3d_number(c3d, "POINT", "RATE")
+    rate = _parse_rate(rate_value if rate_value is not None else
+                       c3d["header"]["points"]["frame_rate"], "POINT:RATE")
+
+    # ezc3d silently returns the frames it could read from a cut data block (and adjusts the
+    # header and POINT:FRAMES it returns): compare with the frame count the file's header declares
+    expected = _c3d_declared_frames(path)
+    if expected is not None and n_frames < expected:
+        raise DataError(f"the header announces {expected} frames but the data block holds "
+                        f"only {n_frames}; the file is truncated", field="POINT:FRAMES")
+    if n_frames == 0:
+        raise DataError("the C3D file holds no frames", field="POINT:FRAMES")
+
+    xyz = points[:3].transpose(2, 1, 0)  # (n_frames, n_points, 3)
+    residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=np.float64)
+    occluded = (residuals[0].T < 0) if residuals.size else np.zeros(xyz.shape[:2], dtype=bool)
+    occluded |= np.isnan(xyz).any(axis=2)
+    inf_hits = np.argwhere(np.isinf(xyz).any(axis=2) & ~occluded)
+    if inf_hits.size:
+        frame, point = inf_hits[0]
+        raise DataError(f"non-finite coordinate at frame {frame} for a point marked valid",
+                        field=labels[point])
+    xyz = np.where(occluded[:, :, None], np.nan, xyz)
+
+    analogs = np.asarray(c3d["data"]["analogs"], dtype=np.float64)
+    scale = _c3d_number(c3d, "POINT", "SCALE")
+    meta: dict[str, Any] = {
+        "software": ", ".join(_c3d_strings(c3d, "MANUFACTURER", "SOFTWARE")) or None,
+        "point_scale": scale,
+        "storage": "integer" if scale is not None and scale > 0 else "float",
+        "first_frame": int(c3d["header"]["points"]["first_frame"]),
+        "n_occluded": int(occluded.sum()),
+        "analog_labels": _c3d_strings(c3d, "ANALOG", "LABELS")[: analogs.shape[1]],
+        "analog_rate": _c3d_number(c3d, "ANALOG", "RATE") if analogs.shape[1] else None,
+        "analog_units": _c3d_strings(c3d, "ANALOG", "UNITS")[: analogs.shape[1]],
+        "analog": analogs[0].T.copy() if analogs.shape[1] else np.empty((0, 0)),
+    }
+    times = np.arange(n_frames, dtype=np.float64) / rate
+    return Recording(
+        data=_tidy(times, labels, xyz * LENGTH_UNITS[units]),
+        rate=rate,
+        labels=tuple(labels),
+        path=path,
+        format="c3d",
+        source_units=units,
+        meta=meta,
+    )

@@ -1,0 +1,437 @@
+"""Tests of armocap.readers and armocap.writers: round trips, Motive specifics, bad input."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from armocap.errors import DataError
+from armocap.readers import FORMATS, LENGTH_UNITS, Recording, detect_format, read_recording
+from armocap.writers import write_c3d, write_optitrack_csv, write_trc
+
+RATE = 100.0
+N_FRAMES = 60
+LABELS = ("el_in", "el_out", "el_tip", "wr_th", "wr_pi", "hand")
+GAPS = {"el_out": slice(10, 14), "wr_pi": slice(0, 3), "hand": slice(55, 60)}
+
+# Stated tolerances (metres): text formats carry 6 decimals in the file unit, float C3D is
+# float32 (~1e-7 relative); integer C3D rounds to POINT:SCALE / 2 (checked per file below).
+TEXT_TOL = 1e-6
+FLOAT_C3D_TOL = 1e-6
+
+
+def trajectory(n_frames: int = N_FRAMES, rate: float = RATE) -> tuple[np.ndarray, dict]:
+    """A smooth arm-like movement: times (s) and label -> (n_frames, 3) metres, with gaps."""
+    t = np.arange(n_frames) / rate
+    positions = {}
+    for i, label in enumerate(LABELS):
+        phase = 0.3 * i
+        positions[label] = np.stack(
+            [0.25 + 0.05 * i + 0.10 * np.sin(2 * np.pi * 0.8 * t + phase),
+             1.10 + 0.08 * np.cos(2 * np.pi * 0.5 * t + phase),
+             0.30 + 0.02 * i + 0.05 * np.sin(2 * np.pi * 1.1 * t)], axis=1)
+    for label, gap in GAPS.items():
+        positions[label][gap] = np.nan
+    return t, positions
+
+
+def stacked(positions: dict) -> np.ndarray:
+    return np.stack([positions[label] for label in LABELS], axis=1)
+
+
+def check_round_trip(recording: Recording, t: np.ndarray, positions: dict, tol: float) -> None:
+    assert recording.labels == LABELS
+    assert recording.rate == pytest.approx(RATE)
+    got, want = recording.positions(LABELS), stacked(positions)
+    assert got.shape == (N_FRAMES, len(LABELS), 3)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))  # gaps exactly in place
+    assert np.nanmax(np.abs(got - want)) <= tol
+    np.testing.assert_allclose(recording.times(), t, atol=1e-6)
+    data = recording.data
+    assert list(data.columns) == ["frame", "t", "label", "x", "y", "z"]
+    assert data["frame"].dtype == np.int64 and data["t"].dtype == np.float64
+    assert all(data[c].dtype == np.float64 for c in "xyz")
+    assert list(data["label"][: len(LABELS)]) == list(LABELS)
+    assert data["frame"].is_monotonic_increasing and len(data) == N_FRAMES * len(LABELS)
+
+
+# ---------------------------------------------------------------------------------------------
+# Round trips
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("units", ["mm", "cm", "m"])
+@pytest.mark.parametrize("writer, ext, fmt", [(write_optitrack_csv, "csv", "optitrack_csv"),
+                                              (write_trc, "trc", "trc")])
+def test_text_round_trip(tmp_path, writer, ext, fmt, units):
+    t, positions = trajectory()
+    path = tmp_path / f"trial.{ext}"
+    writer(path, t, positions, units=units, rate=RATE)
+    recording = read_recording(path, trial="t1")
+    assert recording.format == fmt and recording.source_units == units
+    assert recording.meta["trial"] == "t1" and recording.path == path
+    check_round_trip(recording, t, positions, TEXT_TOL)
+
+
+@pytest.mark.parametrize("units", ["mm", "cm", "m"])
+@pytest.mark.parametrize("integer", [False, True])
+def test_c3d_round_trip(tmp_path, units, integer):
+    t, positions = trajectory()
+    path = tmp_path / "trial.c3d"
+    write_c3d(path, t, positions, units=units, rate=RATE, integer=integer)
+    recording = read_recording(path)
+    assert recording.format == "c3d" and recording.source_units == units
+    scale = recording.meta["point_scale"]
+    if integer:
+        assert recording.meta["storage"] == "integer" and scale > 0
+        # int16 storage: round-off at most half a step, POINT:SCALE / 2 in file units
+        tol = 0.5 * scale * LENGTH_UNITS[units] * 1.001
+        assert tol < 5e-5  # 0.05 mm for an arm-sized volume
+        assert struct.unpack_from("<f", path.read_bytes(), 12)[0] == pytest.approx(scale)
+    else:
+        assert recording.meta["storage"] == "float" and scale < 0
+        tol = FLOAT_C3D_TOL
+    check_round_trip(recording, t, positions, tol)
+    assert recording.meta["software"] == "armocap"
+    assert recording.meta["n_occluded"] == sum(g.stop - g.start for g in GAPS.values())
+
+
+@pytest.mark.parametrize("integer", [False, True])
+def test_c3d_analog(tmp_path, integer):
+    t, positions = trajectory()
+    rng = np.random.default_rng(1)
+    analog = np.column_stack([np.sin(np.arange(N_FRAMES * 10) / 7.0) * 2.5,
+                              rng.normal(scale=0.2, size=N_FRAMES * 10)])
+    path = tmp_path / "trial.c3d"
+    write_c3d(path, t, positions, rate=RATE, integer=integer, analog=analog, analog_rate=1000.0)
+    recording = read_recording(path)
+    assert recording.meta["analog_rate"] == pytest.approx(1000.0)
+    assert recording.meta["analog_labels"] == ["analog_1", "analog_2"]
+    got = recording.meta["analog"]
+    assert got.shape == analog.shape
+    # float: float32 round-off; integer: half a step of each channel's ANALOG:SCALE
+    tol = np.abs(analog).max(axis=0) / 32000 * 0.5 * 1.001 if integer else 1e-6
+    assert np.all(np.abs(got - analog).max(axis=0) <= tol)
+    check_round_trip(recording, t, positions, 5e-5 if integer else FLOAT_C3D_TOL)
+
+
+def test_c3d_without_analog_has_empty_analog(tmp_path):
+    t, positions = trajectory()
+    write_c3d(tmp_path / "a.c3d", t, positions, rate=RATE)
+    meta = read_recording(tmp_path / "a.c3d").meta
+    assert meta["analog"].size == 0 and meta["analog_labels"] == [] and meta["analog_rate"] is None
+
+
+def test_writers_are_atomic_and_leave_no_temporary_files(tmp_path):
+    t, positions = trajectory()
+    write_trc(tmp_path / "a.trc", t, positions, rate=RATE)
+    write_optitrack_csv(tmp_path / "a.csv", t, positions, rate=RATE)
+    write_c3d(tmp_path / "a.c3d", t, positions, rate=RATE, integer=True)
+    write_c3d(tmp_path / "a.c3d", t, positions, rate=RATE)  # overwrite in place
+    bad = dict(positions, hand=np.zeros((3, 3)))
+    with pytest.raises(DataError, match="hand"):
+        write_trc(tmp_path / "b.trc", t, bad, rate=RATE)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.c3d", "a.csv", "a.trc"]
+
+
+# ---------------------------------------------------------------------------------------------
+# Motive CSV specifics
+# ---------------------------------------------------------------------------------------------
+
+
+def test_motive_rigid_bodies_markers_and_unlabeled(tmp_path):
+    t, positions = trajectory()
+    body = {f"Shoulder:Marker{i}": positions[label] + [0.0, 0.3, 0.0]
+            for i, label in enumerate(("el_in", "el_out", "el_tip"), start=1)}
+    markers = {**body, "RElbowIn": positions["wr_th"], "Unlabeled 1234": positions["hand"]}
+    path = tmp_path / "take.csv"
+    write_optitrack_csv(path, t, markers, rate=RATE, units="mm", take_name="Take 007",
+                        rigid_bodies={"Shoulder": list(body)})
+    text = path.read_text().splitlines()
+    assert text[2].split(",")[2:4] == ["Rigid Body", "Rigid Body"]
+    assert "Rigid Body Marker" in text[2]
+    recording = read_recording(path)
+    # the Marker columns, the rigid-body position; no duplicate for the Rigid Body Marker columns
+    assert recording.labels == ("Shoulder", *body, "RElbowIn", "Unlabeled 1234")
+    assert recording.meta["rigid_bodies"] == {"Shoulder": list(body)}
+    assert recording.meta["unlabeled"] == ["Unlabeled 1234"] and recording.meta["solved_only"] == []
+    assert recording.meta["take_name"] == "Take 007"
+    got = recording.positions(list(body))
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(np.stack(list(body.values()), 1)))
+    # the pivot is the markers' centroid while all are seen
+    centre = np.mean(list(body.values()), axis=0)
+    seen = ~np.isnan(centre).any(axis=1)
+    pivot = recording.positions(["Shoulder"])[:, 0]
+    np.testing.assert_allclose(pivot[seen], centre[seen], atol=1e-6)
+    assert np.isnan(pivot[~seen]).all()  # only 2 of 3 markers seen: not tracked
+
+
+def test_motive_rigid_body_pose_is_the_true_motion(tmp_path):
+    """The writer's solved rigid body: quaternion (x, y, z, w) and pivot of a known motion."""
+    n = 50
+    t = np.arange(n) / RATE
+    angle = 0.8 * t
+    local = np.array([[0.05, 0, 0], [0, 0.07, 0], [0, 0, 0.04], [0.03, 0.03, 0.01]])
+    local -= local.mean(axis=0)
+    c, s = np.cos(angle), np.sin(angle)
+    rotation = np.zeros((n, 3, 3))
+    rotation[:, 0, 0], rotation[:, 0, 1], rotation[:, 1, 0], rotation[:, 1, 1] = c, -s, s, c
+    rotation[:, 2, 2] = 1
+    pivot = np.stack([t, np.ones(n), np.zeros(n)], axis=1)
+    points = np.einsum("nab,kb->nka", rotation, local) + pivot[:, None]
+    markers = {f"Arm:Marker{i + 1}": points[:, i].copy() for i in range(4)}
+    markers["Arm:Marker1"][10:20] = np.nan  # 3 markers left: still tracked
+    path = tmp_path / "pose.csv"
+    write_optitrack_csv(path, t, markers, units="m", rate=RATE, rigid_bodies={"Arm": list(markers)})
+    rows = [line.split(",") for line in path.read_text().splitlines()[7:]]
+    quaternion = np.array([[float(x) for x in row[2:6]] for row in rows])
+    expected = np.stack([0 * angle, 0 * angle, np.sin(angle / 2), np.cos(angle / 2)], axis=1)
+    np.testing.assert_allclose(quaternion, expected, atol=1e-6)
+    np.testing.assert_allclose(read_recording(path).positions(["Arm"])[:, 0], pivot, atol=1e-6)
+
+
+MOTIVE_REAL = """\
+Format Version,1.23,Take Name,sept-18_arm,Take Notes,,Capture Frame Rate,100.000000,Export \
+Frame Rate,100.000000,Capture Start Time,2019-09-18 04.30.02.695 PM,Total Frames in Take,3,\
+Total Exported Frames,3,Rotation Type,Quaternion,Length Units,Meters,Coordinate Space,Global
+
+,Type,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,\
+Rigid Body Marker,Rigid Body Marker,Rigid Body Marker,Rigid Body Marker,Bone,Bone,Bone,Marker,\
+Marker,Marker
+,Name,device02,device02,device02,device02,device02,device02,device02,device02,\
+device02:Marker1,device02:Marker1,device02:Marker1,device02:Marker1,Skel:Hip,Skel:Hip,Skel:Hip,\
+Unlabeled 2001,Unlabeled 2001,Unlabeled 2001
+,ID,"9E20","9E20","9E20","9E20","9E20","9E20","9E20","9E20","9E20:1","9E20:1","9E20:1","9E20:1",\
+1,1,1,2001,2001,2001
+,,Rotation,Rotation,Rotation,Rotation,Position,Position,Position,Mean Marker Error,Position,\
+Position,Position,Marker Quality,Position,Position,Position,Position,Position,Position
+Frame,Time (Seconds),X,Y,Z,W,X,Y,Z,,X,Y,Z,,X,Y,Z,X,Y,Z
+72210,722.1,0.13,-0.97,-0.11,0.12,0.142319,0.160392,2.000101,0.000113,0.15,0.16,2.01,1,0,0,0,,,
+72211,722.11,0.08,-0.97,-0.09,0.16,0.137245,0.163749,1.971917,0.000105,0.14,0.17,1.98,1,0,0,0,\
+1.5,0.5,0.25
+72212,722.12,,,,,,,,,,,,,0,0,0,1.5,0.5,0.26
+"""
+
+
+def test_motive_real_layout(tmp_path):
+    """A hand-made file in the exact layout of a Motive 2.x export (quoted IDs, empty axis cell
+    of 'Mean Marker Error', file frames not starting at 0, a Bone, an unlabeled marker)."""
+    path = tmp_path / "real.csv"
+    path.write_text(MOTIVE_REAL)
+    recording = read_recording(path)
+    assert recording.labels == ("device02", "device02:Marker1", "Unlabeled 2001")
+    assert recording.meta["solved_only"] == ["device02:Marker1"]  # no Marker of that name
+    assert recording.meta["ignored_types"] == ["Bone"]
+    assert recording.meta["first_file_frame"] == 72210 and recording.source_units == "m"
+    np.testing.assert_allclose(recording.times(), [722.1, 722.11, 722.12])
+    xyz = recording.positions(["device02", "Unlabeled 2001"])
+    np.testing.assert_allclose(xyz[0, 0], [0.142319, 0.160392, 2.000101])
+    assert np.isnan(xyz[2, 0]).all() and np.isnan(xyz[0, 1]).all()
+    np.testing.assert_allclose(xyz[2, 1], [1.5, 0.5, 0.26])
+    assert list(recording.data["frame"].unique()) == [0, 1, 2]
+
+
+@pytest.mark.parametrize("writer, ext", [(write_optitrack_csv, "csv"), (write_trc, "trc")])
+def test_windows_line_ends_and_byte_order_mark(tmp_path, writer, ext):
+    t, positions = trajectory()
+    path = tmp_path / f"win.{ext}"
+    writer(path, t, positions, rate=RATE)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes().replace(b"\n", b"\r\n"))
+    check_round_trip(read_recording(path), t, positions, TEXT_TOL)
+
+
+def test_trc_nan_text_marks_gaps(tmp_path):
+    t, positions = trajectory()
+    path = tmp_path / "a.trc"
+    write_trc(path, t, positions, rate=RATE)
+    lines = path.read_text().splitlines()
+    cells = lines[6].split("\t")
+    cells[2:5] = ["NaN", "NaN", "NaN"]  # some writers write NaN instead of empty cells
+    lines[6] = "\t".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+    assert np.isnan(read_recording(path).positions(["el_in"])[0]).all()
+
+
+# ---------------------------------------------------------------------------------------------
+# Format detection
+# ---------------------------------------------------------------------------------------------
+
+
+def test_detect_format_by_extension_and_override(tmp_path):
+    assert detect_format("a.csv") == "optitrack_csv"
+    assert detect_format("B.C3D") == "c3d" and detect_format(Path("x/y.trc")) == "trc"
+    assert detect_format("a.csv", "trc") == "trc"
+    assert set(FORMATS) == {"optitrack_csv", "c3d", "trc"}
+    t, positions = trajectory()
+    path = tmp_path / "export.txt"
+    write_trc(path, t, positions, rate=RATE)
+    assert read_recording(path, format="trc").format == "trc"
+    with pytest.raises(DataError, match="export.txt.*field 'format'"):
+        read_recording(path)
+
+
+def test_unknown_explicit_format_suggests_closest():
+    with pytest.raises(DataError, match="closest match: 'optitrack_csv'") as info:
+        detect_format("a.csv", "optitrack", trial="t9")
+    assert "trial 't9'" in str(info.value) and "field 'format'" in str(info.value)
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad input: each a DataError naming the file and the field
+# ---------------------------------------------------------------------------------------------
+
+
+def expect_error(path: Path, field: str, *, match: str = "", fmt: str | None = None) -> DataError:
+    with pytest.raises(DataError) as info:
+        read_recording(path, fmt, trial="s01")
+    text = str(info.value)
+    assert path.name in text and f"field '{field}'" in text and "trial 's01'" in text, text
+    assert match in text, text
+    return info.value
+
+
+@pytest.fixture
+def csv_lines(tmp_path) -> list[str]:
+    """A valid Motive export as lines (data start at index 7, i.e. file line 8)."""
+    t, positions = trajectory()
+    write_optitrack_csv(tmp_path / "good.csv", t, positions, rate=RATE)
+    return (tmp_path / "good.csv").read_text().splitlines()
+
+
+@pytest.fixture
+def trc_lines(tmp_path) -> list[str]:
+    """A valid TRC as lines (data start at index 6, i.e. file line 7)."""
+    t, positions = trajectory()
+    write_trc(tmp_path / "good.trc", t, positions, rate=RATE)
+    return (tmp_path / "good.trc").read_text().splitlines()
+
+
+def save(path: Path, lines: list[str]) -> Path:
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def set_cell(line: str, index: int, value: str, sep: str = ",") -> str:
+    cells = line.split(sep)
+    cells[index] = value
+    return sep.join(cells)
+
+
+def test_missing_empty_and_unknown(tmp_path):
+    expect_error(tmp_path / "nothere.csv", "path", match="not found")
+    (tmp_path / "empty.trc").write_text("")
+    expect_error(tmp_path / "empty.trc", "path", match="empty")
+    (tmp_path / "blank.csv").write_text("\n \n")
+    expect_error(tmp_path / "blank.csv", "path")
+    (tmp_path / "data.xyz").write_text("1,2,3\n")
+    expect_error(tmp_path / "data.xyz", "format", match=".xyz")
+
+
+def test_not_motive_and_wrong_delimiter(tmp_path, csv_lines):
+    expect_error(save(tmp_path / "semi.csv", [line.replace(",", ";") for line in csv_lines]),
+                 "delimiter", match="semicolon")
+    expect_error(save(tmp_path / "other.csv", ["a,b,c", "1,2,3"]), "Format Version",
+                 match="not an OptiTrack Motive CSV export")
+    expect_error(save(tmp_path / "cut_header.csv", csv_lines[:5]), "Frame", match="no 'Frame")
+    (tmp_path / "binary.csv").write_bytes(b"\x00\x01\x02garbage")
+    expect_error(tmp_path / "binary.csv", "format", match="binary")
+
+
+def test_row_cut_mid_way(tmp_path, csv_lines, trc_lines):
+    cut = csv_lines[:20] + [csv_lines[20][: len(csv_lines[20]) // 2]]
+    expect_error(save(tmp_path / "cut.csv", cut), "Frame", match="line 21 (Frame 13)")
+    cut = trc_lines[:20] + [trc_lines[20][:30]]
+    expect_error(save(tmp_path / "cut.trc", cut), "Frame#", match="line 21 (Frame# 15)")
+
+
+def test_text_in_numeric_column(tmp_path, csv_lines, trc_lines):
+    csv_lines[9] = set_cell(csv_lines[9], 2 + 3 * 2 + 1, "12,5".replace(",", "x"))
+    error = expect_error(save(tmp_path / "text.csv", csv_lines), "el_tip", match="line 10")
+    assert "'el_tip Y'" in str(error) and "'12x5'" in str(error)
+    trc_lines[8] = set_cell(trc_lines[8], 1, "0.02s", "\t")
+    expect_error(save(tmp_path / "text.trc", trc_lines), "Time", match="line 9")
+    csv_lines[20] = set_cell(csv_lines[20], 1, "abc")
+    expect_error(save(tmp_path / "time.csv", csv_lines), "Time (Seconds)", match="line 21")
+
+
+@pytest.mark.parametrize("text", ["inf", "-inf", "nan", "NaN"])
+def test_non_finite_text_outside_gaps(tmp_path, csv_lines, text):
+    csv_lines[8] = set_cell(csv_lines[8], 2, text)
+    expect_error(save(tmp_path / "nonfinite.csv", csv_lines), "el_in", match="non-finite")
+
+
+def test_incomplete_sample_and_trc_inf(tmp_path, csv_lines, trc_lines):
+    csv_lines[8] = set_cell(csv_lines[8], 3, "")
+    expect_error(save(tmp_path / "partial.csv", csv_lines), "el_in", match="only some of X, Y, Z")
+    trc_lines[7] = set_cell(trc_lines[7], 5, "inf", "\t")
+    expect_error(save(tmp_path / "inf.trc", trc_lines), "el_out", match="line 8")
+
+
+def test_duplicated_and_decreasing_times(tmp_path, csv_lines, trc_lines):
+    csv_lines[12] = set_cell(csv_lines[12], 1, csv_lines[11].split(",")[1])
+    expect_error(save(tmp_path / "dup.csv", csv_lines), "Time (Seconds)",
+                 match="duplicated time stamps at frames 4 and 5 (lines 12 and 13)")
+    trc_lines[10] = set_cell(trc_lines[10], 1, "0.001", "\t")
+    expect_error(save(tmp_path / "back.trc", trc_lines), "Time", match="frames 3 and 4")
+
+
+def test_rate_disagrees_with_time_column(tmp_path):
+    t, positions = trajectory()
+    write_optitrack_csv(tmp_path / "rate.csv", t * 1.05, positions, rate=RATE)
+    expect_error(tmp_path / "rate.csv", "Export Frame Rate", match="100 Hz")
+    write_trc(tmp_path / "rate.trc", t, positions, rate=120.0)
+    expect_error(tmp_path / "rate.trc", "DataRate", match="120 Hz")
+    write_optitrack_csv(tmp_path / "ok.csv", t * 1.005, positions, rate=RATE)  # within 1 %
+    assert read_recording(tmp_path / "ok.csv").rate == RATE
+
+
+def test_units_missing_or_not_a_length(tmp_path, csv_lines, trc_lines):
+    header = csv_lines[0].split(",")
+    i = header.index("Length Units")
+    without = ",".join(header[:i] + header[i + 2:])
+    expect_error(save(tmp_path / "nounits.csv", [without, *csv_lines[1:]]), "Length Units",
+                 match="no 'Length Units'")
+    header[i + 1] = "Pixels"
+    expect_error(save(tmp_path / "pixels.csv", [",".join(header), *csv_lines[1:]]),
+                 "Length Units", match="not a length")
+    trc_lines[2] = set_cell(trc_lines[2], 4, "deg", "\t")
+    expect_error(save(tmp_path / "deg.trc", trc_lines), "Units", match="'deg'")
+    trc_lines[2] = set_cell(trc_lines[2], 4, "", "\t")
+    expect_error(save(tmp_path / "nounits.trc", trc_lines), "Units")
+
+
+def test_trc_header_checks(tmp_path, trc_lines):
+    expect_error(save(tmp_path / "a.trc", trc_lines[:-5]), "NumFrames", match="55 data rows")
+    expect_error(save(tmp_path / "b.trc", ["Frame#\tTime", *trc_lines[1:]]), "PathFileType")
+    expect_error(save(tmp_path / "c.trc", [trc_lines[0], trc_lines[1].replace("\t", ","),
+                                           *trc_lines[2:]]), "DataRate", match="comma")
+
+
+def test_truncated_and_invalid_c3d(tmp_path):
+    t, positions = trajectory()
+    for integer in (False, True):
+        path = tmp_path / "full.c3d"
+        write_c3d(path, t, positions, rate=RATE, integer=integer)
+        raw = path.read_bytes()
+        data_start = (struct.unpack_from("<H", raw, 16)[0] - 1) * 512
+        (tmp_path / "cut.c3d").write_bytes(raw[: data_start + 700])
+        expect_error(tmp_path / "cut.c3d", "POINT:FRAMES", match="truncated")
+        (tmp_path / "cut2.c3d").write_bytes(raw[:600])
+        expect_error(tmp_path / "cut2.c3d", "C3D", match="ezc3d could not read")
+    (tmp_path / "text.c3d").write_text("not a c3d file\n" * 50)
+    expect_error(tmp_path / "text.c3d", "C3D")
+
+
+def test_unknown_label_names_closest_match(tmp_path):
+    t, positions = trajectory()
+    write_trc(tmp_path / "a.trc", t, positions, rate=RATE)
+    recording = read_recording(tmp_path / "a.trc", trial="s02")
+    with pytest.raises(DataError) as info:
+        recording.positions(["el_in", "wr_thumb"])
+    text = str(info.value)
+    assert "field 'wr_thumb'" in text and "closest match: 'wr_th'" in text
+    assert "a.trc" in text and "trial 's02'" in text and "el_tip" in text
+    assert recording.positions("hand").shape == (N_FRAMES, 1, 3)

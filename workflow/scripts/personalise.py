@@ -1,0 +1,15 @@
+"""Rule personalise: build the personalised arm from the first clean frame and write model.json."""
+
+from armocap.cleaning import read_clean
+from armocap.config import TrialConfig
+from armocap.logs import step_log
+from armocap.personalise import personalise
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
+    trial = TrialConfig.from_dict(sm.params.trial, sm.params.entry)
+    model = personalise(read_clean(sm.input.clean), trial)
+    for name, length in model.info["segment_lengths_m"].items():
+        log.info("%s: length %.4f m, mass %.3f kg", name, length, next(b.mass for b in model.bodies if b.name == name))
+    model.to_json(sm.output.model)
