@@ -14,13 +14,13 @@ from __future__ import annotations
 import hashlib
 import os
 import struct
-import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
 from armocap.errors import DataError
+from armocap.files import atomic_path
 from armocap.readers import LENGTH_UNITS
 
 MOTIVE_UNIT_NAMES: dict[str, str] = {"mm": "Millimeters", "cm": "Centimeters", "m": "Meters"}
@@ -109,16 +109,8 @@ def _atomic_write(path: Path, write: Callable[[Path], None], suffix: str = ".tmp
     suffix
         Ending of the temporary file's name (ezc3d needs '.c3d').
     """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
-    os.close(handle)
-    temporary_path = Path(temporary)
-    try:
+    with atomic_path(path, suffix=suffix) as temporary_path:
         write(temporary_path)
-        os.replace(temporary_path, path)
-    finally:
-        if temporary_path.exists():
-            temporary_path.unlink()
 
 
 def _write_text(path: Path, text: str) -> None:
