@@ -1,0 +1,53 @@
+"""Helpers for end-to-end tests: a scratch copy of the project and a Snakemake runner."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+PROJECT_ITEMS = ("Snakefile", "workflow", "config", "report", "profiles", "data")
+
+
+def scratch_project(dest: Path) -> Path:
+    """Copy what the workflow needs (not results/ or .snakemake/) into ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for item in PROJECT_ITEMS:
+        src = ROOT / item
+        if src.is_dir():
+            shutil.copytree(src, dest / item, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy2(src, dest / item)
+    return dest
+
+
+def edit_config(project: Path, edit) -> None:
+    """Load config/config.yaml of ``project``, apply ``edit(config)``, write it back."""
+    path = project / "config" / "config.yaml"
+    config = yaml.safe_load(path.read_text())
+    edit(config)
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+
+
+def snakemake(project: Path, *args: str, timeout: float = 900) -> subprocess.CompletedProcess:
+    """Run Snakemake (this interpreter's) in ``project``; returns the completed process."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    return subprocess.run(
+        [sys.executable, "-m", "snakemake", *args],
+        cwd=project,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
+
+
+def result_files(project: Path) -> list[Path]:
+    """Every file under results/ (logs and benchmarks included)."""
+    base = project / "results"
+    return sorted(p for p in base.rglob("*") if p.is_file()) if base.exists() else []
