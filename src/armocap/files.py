@@ -16,8 +16,9 @@ from typing import Any, Iterator, Mapping
 import numpy as np
 import pandas as pd
 
-FLOAT_FORMAT = "%.10g"
-"""Float format of every result table: 10 significant digits, deterministic across runs."""
+FLOAT_FORMAT: str | None = None
+"""Float format of result tables: None writes the shortest text that reads back to the same
+double (exact round trip, deterministic); re-read poses keep g(q) = 0 to round-off."""
 
 
 def _umask() -> int:
@@ -80,7 +81,7 @@ def write_json_atomic(path: str | os.PathLike[str], data: Any) -> None:
         tmp.write_text(json.dumps(nan_to_none(jsonable(data)), indent=2) + "\n")
 
 
-def write_tsv_atomic(path: str | os.PathLike[str], df: pd.DataFrame, float_format: str = FLOAT_FORMAT) -> None:
+def write_tsv_atomic(path: str | os.PathLike[str], df: pd.DataFrame, float_format: str | None = FLOAT_FORMAT) -> None:
     """Write a tab-separated table (no index, empty cells for NaN) atomically."""
     with atomic_path(path) as tmp:
         df.to_csv(tmp, sep="\t", index=False, float_format=float_format, na_rep="", lineterminator="\n")

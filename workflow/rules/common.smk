@@ -49,5 +49,8 @@ def final_targets():
             f"results/{t}/markers_clean.tsv",
             f"results/{t}/sta_distances.tsv",
             f"results/{t}/model.json",
+            f"results/{t}/ik.tsv",
+            f"results/{t}/checks/mechanics.json",
+            *(f"results/{t}/checks/{name}.png" for name in ("energy", "momentum", "constraints", "convergence")),
         ]
     return targets

@@ -21,3 +21,98 @@ rule personalise:
         runtime=5,
     script:
         "../scripts/personalise.py"
+
+
+rule ik:
+    """Inverse kinematics: per clean frame the admissible pose closest to the markers: ik.tsv."""
+    input:
+        clean="results/{trial}/markers_clean.tsv",
+        model="results/{trial}/model.json",
+    output:
+        table="results/{trial}/ik.tsv",
+    log:
+        "results/{trial}/logs/ik.log",
+    benchmark:
+        "results/{trial}/benchmarks/ik.tsv"
+    params:
+        trial="{trial}",
+        code=code_hash("cleaning", "ik", "mechanics", "model", "result_tables"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/ik.py"
+
+
+rule verify_mechanics:
+    """The integrator's checks on the personalised arm: conservation, constraints, order 2."""
+    input:
+        model="results/{trial}/model.json",
+    output:
+        free="results/{trial}/checks/free_motion.tsv",
+        gravity="results/{trial}/checks/free_motion_gravity.tsv",
+        series="results/{trial}/checks/energy_momentum.tsv",
+        convergence="results/{trial}/checks/convergence.tsv",
+        model_summary=report(
+            "results/{trial}/checks/model_summary.tsv",
+            caption="../../report/model_json.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "model (table)"},
+        ),
+        summary=report(
+            "results/{trial}/checks/mechanics.json",
+            caption="../../report/checks_summary.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "mechanics checks (summary)"},
+        ),
+        energy_png=report(
+            "results/{trial}/checks/energy.png",
+            caption="../../report/checks_energy.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "energy error"},
+        ),
+        energy_svg="results/{trial}/checks/energy.svg",
+        momentum_png=report(
+            "results/{trial}/checks/momentum.png",
+            caption="../../report/checks_momentum.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "angular momentum drift"},
+        ),
+        momentum_svg="results/{trial}/checks/momentum.svg",
+        constraints_png=report(
+            "results/{trial}/checks/constraints.png",
+            caption="../../report/checks_constraints.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "constraints and DEL residual"},
+        ),
+        constraints_svg="results/{trial}/checks/constraints.svg",
+        convergence_png=report(
+            "results/{trial}/checks/convergence.png",
+            caption="../../report/checks_convergence.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "order of convergence"},
+        ),
+        convergence_svg="results/{trial}/checks/convergence.svg",
+    log:
+        "results/{trial}/logs/verify_mechanics.log",
+    benchmark:
+        "results/{trial}/benchmarks/verify_mechanics.tsv"
+    params:
+        trial="{trial}",
+        seed=config["mechanics_checks"]["seed"],
+        duration=config["mechanics_checks"]["duration"],
+        h=config["mechanics_checks"]["h"],
+        code=code_hash("check_figures", "figures", "model", "provenance", "result_tables", "verification"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/verify_mechanics.py"

@@ -1,0 +1,27 @@
+"""Rule ik: the admissible IK pose of every clean frame (model from model.json) -> ik.tsv."""
+
+import time
+
+from armocap.cleaning import marker_array, read_clean
+from armocap.files import write_tsv_atomic
+from armocap.ik import solve_ik
+from armocap.logs import step_log
+from armocap.mechanics import build_mechanics
+from armocap.model import ArmModel
+from armocap.result_tables import ik_table, reorder_markers, residual_rms, time_step
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], f"ik {sm.params.trial}") as log:
+    clean = read_clean(sm.input.clean)
+    model = ArmModel.from_json(sm.input.model)
+    mech = build_mechanics(model, time_step(clean["t"]))
+    markers = reorder_markers(marker_array(clean), mech.marker_names)  # NaN: zero weight
+    start = time.perf_counter()
+    result = solve_ik(mech, markers, q_start=model.q0)
+    log.info("IK of %d frames in %.3f s, %d converged, %d iterations at most",
+             len(clean), time.perf_counter() - start, result.converged.sum(), result.iterations.max())
+    table = ik_table(clean["t"], result, mech.marker_names)
+    for _, r in residual_rms(table).iterrows():
+        log.info("%s: RMS residual %.3f mm over %d frames", r["marker"], 1000 * r["rms_m"], r["n_frames"])
+    write_tsv_atomic(sm.output.table, table)

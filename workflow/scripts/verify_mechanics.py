@@ -1,0 +1,33 @@
+"""Rule verify_mechanics: free motion, gravity and step-size study of the model -> checks/."""
+
+from armocap.check_figures import plot_constraints, plot_convergence, plot_energy, plot_momentum
+from armocap.figures import save_figure
+from armocap.files import write_json_atomic, write_tsv_atomic
+from armocap.logs import step_log
+from armocap.model import ArmModel
+from armocap.provenance import git_commit, versions
+from armocap.result_tables import energy_momentum_table, model_summary_table
+from armocap.verification import run_checks
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+out = sm.output
+
+with step_log(sm.log[0], f"verify_mechanics {sm.params.trial}") as log:
+    model = ArmModel.from_json(sm.input.model)
+    checks = run_checks(model, seed=sm.params.seed, h=sm.params.h, duration=sm.params.duration)
+    summary = {**checks.summary, "trial": sm.params.trial, "versions": versions(), "commit": git_commit()}
+    for key in ("max_constraint_violation", "energy_error_range_free", "energy_error_range_gravity",
+                "angular_momentum_drift_free", "observed_order", "max_del_residual"):
+        log.info("%s: %.3e", key, summary[key])
+    series = energy_momentum_table(checks)
+    write_tsv_atomic(out.free, checks.free)
+    write_tsv_atomic(out.gravity, checks.gravity)
+    write_tsv_atomic(out.series, series)
+    write_tsv_atomic(out.convergence, checks.convergence)
+    write_tsv_atomic(out.model_summary, model_summary_table(model))
+    write_json_atomic(out.summary, summary)
+    trial = sm.params.trial
+    save_figure(plot_energy(series, trial), out.energy_png, out.energy_svg)
+    save_figure(plot_momentum(series, trial), out.momentum_png, out.momentum_svg)
+    save_figure(plot_constraints(series, trial), out.constraints_png, out.constraints_svg)
+    save_figure(plot_convergence(checks.convergence, trial), out.convergence_png, out.convergence_svg)
