@@ -38,3 +38,34 @@ sta:
     - {a: el_tip, b: wr_pi, name: "elbow tip/ulnar styloid"}
     - {a: el_tip, b: wr_th, name: "elbow tip/radial styloid"}
     - {a: wr_pi, b: wr_th, name: "ulnar/radial styloid"}
+
+mechanics_checks:
+  # Rule verify_mechanics: does the integrator conserve what it must on this arm? Free motion
+  # (no gravity) and the same start with gravity, from random joint rates drawn with `seed`,
+  # for `duration` s at step `h` (gravity at h/2); then a step-size study from h to h/16.
+  seed: 0
+  duration: 10.0   # s
+  h: 0.01          # s
+
+ocp:
+  # eps = (1 + epsilon_slack) x the marker fit's residual sum (paper: eps = 0.0218 m^2 from its
+  # marker fit). With no slack the feasible set collapses to the marker fit's own solution.
+  epsilon_slack: 0.05
+  # at reduced rates: included_residual (the marker fit's residual on the included nodes) or
+  # proportional (the full-rate eps times the fraction of included nodes); see README.
+  epsilon_rule: included_residual
+  u_bound: 0.25         # |u_i| per step (Cayley parameter; 0.25 = 14.3 degrees per 10 ms)
+  tau_bound: null       # N m; null = unbounded, as in the paper
+  check_tolerance: 1.0e-8
+
+solver:
+  name: ipopt           # ipopt (exact Hessian, default) | sqpmethod (CasADi's SQP, the paper's method)
+  max_iter: 1000        # per solve; hitting it is a failed solve
+  max_wall_time: 60     # s per solve; hitting it is a failed solve
+  ipopt: {tol: 1.0e-8}
+  sqpmethod: {qpsol: osqp, convexify_strategy: eigen-clip}   # a sparse QP solver: dense qpOASES takes minutes here
+
+grid:
+  objectives: [feasible, min_torque, min_torque_change]
+  inits: [constant, linear]
+  rates: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]   # every n-th sample: 100 Hz down to 7.69 Hz

@@ -154,4 +154,112 @@ properties:
           - {a: el_tip, b: wr_th, name: "elbow tip/radial styloid"}
           - {a: wr_pi, b: wr_th, name: "ulnar/radial styloid"}
     default: {}
+  mechanics_checks:
+    description: >
+      verification of the integrator on each personalised arm (rule verify_mechanics): free motion
+      without gravity, the same start with gravity (at h/2), and a step-size study from h down to h/16
+    type: object
+    additionalProperties: false
+    properties:
+      seed:
+        description: seed of the random initial joint rates (standard normal, rad/s)
+        type: integer
+        minimum: 0
+        default: 0
+      duration:
+        description: length of the free-motion runs (s)
+        type: number
+        exclusiveMinimum: 0
+        default: 10.0
+      h:
+        description: time step of the free-motion run and the coarsest step of the study (s)
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.1
+        default: 0.01
+    default: {}
+  ocp:
+    description: the optimal control problems (paper section 3.2)
+    type: object
+    additionalProperties: false
+    properties:
+      epsilon_slack:
+        description: delta in eps = (1 + delta) x the marker fit's residual; 0 collapses the feasible set
+        type: number
+        minimum: 0
+        default: 0.05
+      epsilon_rule:
+        description: how eps shrinks at reduced rates (see README)
+        type: string
+        enum: [included_residual, proportional]
+        default: included_residual
+      u_bound:
+        description: bound on every per-step rotation parameter |u_i| (Cayley parameter); null for none
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: 0.25
+      tau_bound:
+        description: bound on every joint torque component (N m); null for none
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: null
+      check_tolerance:
+        description: largest |g(q)| and |eq. 2| residual (N m s) a solution may have to count as a success
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0e-8
+    default: {}
+  solver:
+    description: the NLP solver and the budget of every solve
+    type: object
+    additionalProperties: false
+    properties:
+      name:
+        type: string
+        enum: [ipopt, sqpmethod]
+        default: ipopt
+      max_iter:
+        description: iteration budget; a solve that hits it is recorded as failed
+        type: integer
+        minimum: 1
+        default: 1000
+      max_wall_time:
+        description: wall-time budget per solve (s); a solve that hits it is recorded as failed
+        type: number
+        exclusiveMinimum: 0
+        default: 60
+      ipopt:
+        description: IPOPT's own options, passed through (e.g. tol, linear_solver, mu_strategy)
+        type: object
+        default: {tol: 1.0e-8}
+      sqpmethod:
+        description: CasADi sqpmethod's own options, passed through (e.g. qpsol, convexify_strategy)
+        type: object
+        default: {qpsol: osqp, convexify_strategy: eigen-clip}
+    default: {}
+  grid:
+    description: the objective x initial guess x rate grid of solves (78 in the paper)
+    type: object
+    additionalProperties: false
+    properties:
+      objectives:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [feasible, min_torque, min_torque_change]}
+        default: [feasible, min_torque, min_torque_change]
+      inits:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [constant, linear]}
+        default: [constant, linear]
+      rates:
+        description: every n-th measurement enters eq. 5 (n = 1 is the full rate)
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 1}
+        default: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]
+    default: {}
 required: [trials]

@@ -1,0 +1,206 @@
+"""The DMOCC optimal control problems: derivatives, known solutions, objectives, failures."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from armocap.guess import constraint_violation, included_nodes, initial_guess, target_poses
+from armocap.ik import solve_ik
+from armocap.mechanics import build_mechanics
+from armocap.ocp import HARD_CONSTRAINT_OBJECTIVES, OBJECTIVES, build_problem, marker_residual_norms
+from armocap.simulate import simulate
+from armocap.solve import OCPSettings, SolverSettings, epsilon_for, run_solve, zigzag_ratio
+from armocap.verification import smooth_torque
+from conftest import make_arm_model
+
+H = 0.01
+N = 24
+TIGHT = SolverSettings(options={"tol": 1e-12, "constr_viol_tol": 1e-12})
+
+
+def torque_change_objective(tau: np.ndarray) -> float:
+    return 0.5 * H * float(np.sum((np.diff(tau, axis=0) / H) ** 2))
+
+
+def torque_objective(tau: np.ndarray) -> float:
+    return 0.5 * H * float(np.sum(tau**2))
+
+
+@pytest.fixture(scope="module")
+def trial():
+    """A forward-simulated motion from rest under a known smooth torque, its markers and IK."""
+    model = make_arm_model()
+    mech = build_mechanics(model, H)
+    t = np.arange(N) * H + H / 2
+    taus = smooth_torque(t) + np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.2, 0.0])  # hold the forearm up a bit
+    sim = simulate(mech, model.q0, taus)
+    clean = (sim.q @ mech.marker_matrix.T).reshape(N + 1, 6, 3)
+    rng = np.random.default_rng(11)
+    noisy = clean + rng.normal(0.0, 0.003, clean.shape)  # 3 mm noise: artefact-laden data
+    noisy[0] = clean[0]  # the personalised pose fits frame 0
+    ik_clean = solve_ik(mech, clean, q_start=model.q0)
+    ik_noisy = solve_ik(mech, noisy, q_start=model.q0)
+    return dict(model=model, mech=mech, taus=taus, sim=sim, clean=clean, noisy=noisy,
+                ik_clean=ik_clean, ik_noisy=ik_noisy)
+
+
+def solve(trial, objective, *, data="noisy", rate=1, init="linear", epsilon=None, settings=None, solver=None):
+    mech, model = trial["mech"], trial["model"]
+    mbar, ik = trial[data], trial[f"ik_{data}"]
+    problem = build_problem(mech, N, objective)
+    guess = initial_guess(mech, model.q0, ik.q, rate, init)
+    if epsilon is None and objective in HARD_CONSTRAINT_OBJECTIVES:
+        fit = trial.setdefault(f"fit_{data}", solve(trial, "marker_fit", data=data))
+        per_node = np.nansum(marker_residual_norms(mech, fit.q, mbar) ** 2, axis=1)
+        epsilon = epsilon_for(per_node, included_nodes(N, rate), settings or OCPSettings())
+    return run_solve(mech, problem, q0=model.q0, mbar=mbar, rate=rate, init=init, guess=guess,
+                     epsilon=np.inf if epsilon is None else epsilon, settings=settings or OCPSettings(u_bound=None),
+                     solver=solver or SolverSettings())
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_structured_derivatives_equal_automatic_differentiation(objective) -> None:
+    """The hand-assembled Jacobian and Hessian equal CasADi's AD of the same NLP (round-off)."""
+    model = make_arm_model()
+    mech = build_mechanics(model, H)
+    n = 4
+    problem = build_problem(mech, n, objective)
+    lay = problem.layout
+    rng = np.random.default_rng(3)
+    x = rng.normal(0, 0.1, lay.n_x)
+    x[lay.q_index().ravel()] = np.tile(model.q0, n) + rng.normal(0, 0.01, n * 36)
+    mbar = rng.normal(0, 0.3, (n + 1, 6, 3))
+    w = rng.integers(0, 2, (n + 1, 6)).astype(float)
+    p = lay.pack_p(model.q0, mbar, w, 0.37)
+    nlp = problem.nlp
+    # reference: CasADi's own AD on the same NLP, expanded to SX
+    fg = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).expand()
+    xs, ps = ca.SX.sym("x", lay.n_x), ca.SX.sym("p", lay.n_p)
+    f_s, g_s = fg(xs, ps)
+    g_struct, j_struct = problem.jac_g(x, p)
+    j_ad = ca.Function("j", [xs, ps], [ca.jacobian(g_s, xs)])(x, p)
+    assert float(ca.mmax(ca.fabs(j_struct - j_ad))) < 1e-10 * max(1.0, float(ca.mmax(ca.fabs(j_ad))))
+    lam_g = rng.normal(0, 1, g_struct.shape[0])
+    lag = 0.8 * f_s + ca.dot(ca.DM(lam_g), g_s)
+    h_ad = ca.Function("h", [xs, ps], [ca.triu(ca.hessian(lag, xs)[0])])(x, p)
+    h_struct = problem.hess_lag(x, p, 0.8, lam_g)
+    assert float(ca.mmax(ca.fabs(h_struct - h_ad))) < 1e-10 * max(1.0, float(ca.mmax(ca.fabs(h_ad))))
+
+
+def test_marker_fit_recovers_a_known_motion_and_its_torques(trial) -> None:
+    result = solve(trial, "marker_fit", data="clean", solver=TIGHT)
+    assert result.status == "success", result.return_status
+    assert result.marker_residual_sum < 1e-10
+    np.testing.assert_allclose(result.q, trial["sim"].q, atol=1e-8)
+    assert np.abs(result.tau - trial["taus"]).max() < 1e-4
+
+
+@pytest.fixture(scope="module")
+def n1_solutions(trial):
+    return {o: solve(trial, o) for o in HARD_CONSTRAINT_OBJECTIVES}
+
+
+def test_hard_constraint_problems_succeed_and_satisfy_the_equations(n1_solutions) -> None:
+    for name, r in n1_solutions.items():
+        assert r.status == "success", (name, r.return_status)
+        assert r.max_g_violation < 1e-8 and r.max_del_residual < 1e-8, name
+        assert r.marker_residual_sum <= r.epsilon * (1 + 1e-7), name  # eq. 5 to solver tolerance
+        assert r.eq5_margin > -1e-7
+
+
+def test_torques_rank_as_the_objectives_say(n1_solutions) -> None:
+    effort = {o: torque_objective(r.tau) for o, r in n1_solutions.items()}
+    change = {o: torque_change_objective(r.tau) for o, r in n1_solutions.items()}
+    assert effort["min_torque"] == min(effort.values()), effort
+    assert change["min_torque_change"] == min(change.values()), change
+    # the feasible solution carries the odd-even torque mode; the torque-change one does not
+    assert zigzag_ratio(n1_solutions["feasible"].tau) > zigzag_ratio(n1_solutions["min_torque_change"].tau)
+
+
+def test_same_inputs_same_numbers(trial) -> None:
+    a = solve(trial, "min_torque_change", rate=3)
+    b = solve(trial, "min_torque_change", rate=3)
+    assert a.iterations == b.iterations
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.tau, b.tau)
+
+
+def test_impossible_problem_is_a_failed_solve_not_an_exception(trial) -> None:
+    r = solve(trial, "feasible", epsilon=1e-9, solver=SolverSettings(max_iter=60))
+    assert r.status == "failed"
+    assert r.return_status  # the solver's own words are kept
+
+
+def test_iteration_budget_is_a_failed_solve(trial) -> None:
+    r = solve(trial, "min_torque_change", solver=SolverSettings(max_iter=2))
+    assert r.status == "failed" and "Maximum_Iterations" in r.return_status
+
+
+def test_odd_even_torque_mode_is_invisible_to_eq2(trial, n1_solutions) -> None:
+    """Adding (-1)^k c to tau_k changes only the start condition (eq. 3), not eq. 2 at k >= 1."""
+    r = n1_solutions["min_torque"]
+    problem = build_problem(trial["mech"], N, "min_torque")
+    lay = problem.layout
+    p = lay.pack_p(trial["model"].q0, trial["noisy"], np.ones((N + 1, 6)), 1.0)
+    c = np.array([0.3, -0.2, 0.1, 0.5, -0.4, 0.05, 0.02])
+    zig = r.tau + ((-1.0) ** np.arange(N))[:, None] * c
+    g0 = np.asarray(problem.jac_g(lay.pack_x(r.u, r.tau, r.q[1:]), p)[0]).ravel()
+    g1 = np.asarray(problem.jac_g(lay.pack_x(r.u, zig, r.q[1:]), p)[0]).ravel()
+    dyn = np.arange(N)[:, None] * 43 + 36 + np.arange(7)  # rows of eq. 3 (k = 0) and eq. 2 (k >= 1)
+    np.testing.assert_allclose(g1[dyn[1:]], g0[dyn[1:]], atol=1e-12)
+    np.testing.assert_allclose(g1[dyn[0]] - g0[dyn[0]], 0.5 * c, atol=1e-12)  # h/2 c / h
+
+
+def test_initial_guesses_are_admissible_and_equal_ik_at_full_rate(trial) -> None:
+    mech, model, ik = trial["mech"], trial["model"], trial["ik_noisy"]
+    for init in ("constant", "linear"):
+        g1 = initial_guess(mech, model.q0, ik.q, 1, init)
+        np.testing.assert_allclose(g1.q[1:], ik.q[1:], atol=1e-10)
+        g5 = initial_guess(mech, model.q0, ik.q, 5, init)
+        assert constraint_violation(mech, g5.q).max() < 1e-12
+        nodes = included_nodes(N, 5)
+        np.testing.assert_allclose(g5.q[nodes[1:]], ik.q[nodes[1:]], atol=1e-8)  # exact at included nodes
+        np.testing.assert_array_equal(g5.tau, 0.0)
+    held = target_poses(ik.q, included_nodes(N, 5), "constant")
+    np.testing.assert_array_equal(held[6], ik.q[5])
+    lin = target_poses(ik.q, included_nodes(N, 5), "linear")
+    np.testing.assert_allclose(lin[7], 0.6 * ik.q[5] + 0.4 * ik.q[10], atol=1e-15)
+
+
+def test_epsilon_rules() -> None:
+    r = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    nodes = np.array([0, 2, 4])
+    assert epsilon_for(r, nodes, OCPSettings(epsilon_slack=0.1)) == pytest.approx(1.1 * 6.0)
+    prop = OCPSettings(epsilon_slack=0.0, epsilon_rule="proportional")
+    assert epsilon_for(r, nodes, prop) == pytest.approx(10.0 * 3 / 5)
+    assert epsilon_for(r, np.arange(5), prop) == epsilon_for(r, np.arange(5), OCPSettings(epsilon_slack=0.0))
+
+
+def test_reduced_rate_leaves_held_out_nodes_out_of_eq5(trial) -> None:
+    r = solve(trial, "min_torque", rate=4)
+    assert r.status == "success", r.return_status
+    assert list(r.included_nodes) == [0, 4, 8, 12, 16, 20, 24]
+    res = marker_residual_norms(trial["mech"], r.q, trial["noisy"])
+    inc = float(np.sum(res[r.included_nodes] ** 2))
+    assert inc == pytest.approx(r.marker_residual_sum, rel=1e-12)
+
+
+def test_missing_markers_are_left_out_of_the_sums(trial) -> None:
+    mbar = trial["noisy"].copy()
+    mbar[5:8, 2] = np.nan  # el_tip occluded at nodes 5..7
+    trial2 = {**trial, "gappy": mbar, "ik_gappy": solve_ik(trial["mech"], mbar, q_start=trial["model"].q0)}
+    r = solve(trial2, "marker_fit", data="gappy")
+    assert r.status == "success", r.return_status
+    res = marker_residual_norms(trial["mech"], r.q, mbar)
+    assert np.isnan(res[5:8, 2]).all()
+    assert r.marker_residual_sum == pytest.approx(float(np.nansum(res**2)), rel=1e-12)
+
+
+def test_sqpmethod_is_available_and_reports_a_status(trial) -> None:
+    sqp = SolverSettings(name="sqpmethod", max_iter=20, options={"qpsol": "osqp", "convexify_strategy": "eigen-clip"})
+    r = solve(trial, "min_torque_change", solver=sqp)
+    assert r.solver == "sqpmethod" and r.status in ("success", "failed") and r.return_status
+    if r.status == "success":
+        assert r.max_del_residual < 1e-8

@@ -1,0 +1,58 @@
+# Optimal control: the marker fit that derives epsilon, then one job per grid solve.
+
+
+rule marker_fit:
+    """Paper 3.2.1: minimise the marker residuals under the equations of motion; gives epsilon."""
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+    output:
+        trajectory="results/{trial}/marker_fit/trajectory.tsv",
+        stats="results/{trial}/marker_fit/stats.json",
+    log:
+        "results/{trial}/logs/marker_fit.log",
+    benchmark:
+        "results/{trial}/benchmarks/marker_fit.tsv"
+    params:
+        trial="{trial}",
+        ocp=config["ocp"],
+        solver=config["solver"],
+        code=code_hash("experiments"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/marker_fit.py"
+
+
+rule solve:
+    """One DMOCC solve of the grid: objective x initial guess x measurement rate n."""
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+        marker_fit="results/{trial}/marker_fit/stats.json",
+    output:
+        trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
+        stats="results/{trial}/solves/{objective}/{init}/n{rate}/stats.json",
+    log:
+        "results/{trial}/logs/solves/{objective}_{init}_n{rate}.log",
+    benchmark:
+        "results/{trial}/benchmarks/solves/{objective}_{init}_n{rate}.tsv"
+    wildcard_constraints:
+        objective="feasible|min_torque|min_torque_change",
+        init="constant|linear",
+        rate=r"[1-9][0-9]*",
+    params:
+        trial="{trial}",
+        ocp=config["ocp"],
+        solver=config["solver"],
+        code=code_hash("experiments"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=lambda wildcards: max(2, int(config["solver"]["max_wall_time"] / 60) + 2),
+    script:
+        "../scripts/solve.py"

@@ -1,0 +1,26 @@
+"""Rule solve: one DMOCC solve of the objective x initial guess x rate grid."""
+
+from armocap.experiments import load_trial_data, read_marker_fit, solve_step
+from armocap.files import write_json_atomic, write_tsv_atomic
+from armocap.logs import step_log
+from armocap.solve import OCPSettings, SolverSettings, summary_line
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+w = sm.wildcards
+
+with step_log(sm.log[0], f"solve {sm.params.trial} {w.objective}/{w.init}/n{w.rate}") as log:
+    data = load_trial_data(sm.input.model, sm.input.clean, sm.input.ik, sm.params.trial)
+    residual_per_node, _ = read_marker_fit(sm.input.marker_fit, sm.params.trial)
+    table, stats, result = solve_step(
+        data,
+        residual_per_node,
+        objective=w.objective,
+        init=w.init,
+        rate=int(w.rate),
+        settings=OCPSettings.from_dict(sm.params.ocp),
+        solver=SolverSettings.from_dict(sm.params.solver),
+        trial=sm.params.trial,
+    )
+    log.info(summary_line(result))
+    write_tsv_atomic(sm.output.trajectory, table)
+    write_json_atomic(sm.output.stats, stats)
