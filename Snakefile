@@ -15,6 +15,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/data.smk"
 include: "workflow/rules/model.smk"
 include: "workflow/rules/ocp.smk"
+include: "workflow/rules/results.smk"
 
 
 rule all:

@@ -18,8 +18,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.interpolate import CubicSpline
-from scipy.signal import butter, filtfilt
 
 from armocap import MODEL_MARKERS
 from armocap.config import CleaningSettings, TrialConfig
@@ -154,6 +152,8 @@ def _fill_gap(t: np.ndarray, x: np.ndarray, first: int, last: int, method: str) 
     before = np.flatnonzero(valid[:first])[-SPLINE_SUPPORT:]
     after = last + 1 + np.flatnonzero(valid[last + 1 :])[:SPLINE_SUPPORT]
     support = np.concatenate([before, after])
+    from scipy.interpolate import CubicSpline  # imported here: the solver jobs never fill gaps
+
     tq = t[first : last + 1]
     if method == "linear" or support.size < 4:
         return np.column_stack([np.interp(tq, t[support], x[support, i]) for i in range(3)])
@@ -167,6 +167,8 @@ def _lowpass(x: np.ndarray, rate: float, cutoff: float, order: int) -> tuple[np.
             f"low-pass cut-off {cutoff:g} Hz is not below the Nyquist frequency {rate / 2:g} Hz",
             field="cleaning.lowpass.cutoff_hz",
         )
+    from scipy.signal import butter, filtfilt  # imported here: the solver jobs never filter
+
     b, a = butter(order, cutoff / (rate / 2))
     padlen = 3 * max(len(a), len(b))
     y = x.copy()

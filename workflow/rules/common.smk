@@ -52,5 +52,85 @@ def final_targets():
             f"results/{t}/ik.tsv",
             f"results/{t}/checks/mechanics.json",
             *(f"results/{t}/checks/{name}.png" for name in ("energy", "momentum", "constraints", "convergence")),
+            f"results/{t}/marker_fit/stats.json",
+            *grid_targets(t),
+            f"results/{t}/metrics/errors.tsv",
+            f"results/{t}/findings.tsv",
+            *(f"results/{t}/figures/{name}.png" for name in CAPTIONS),
         ]
+        if config["trials"][t].get("truth"):
+            targets.append(f"results/{t}/figures/joint_centre_errors.png")
+    targets.append("results/summary.tsv")
     return targets
+
+
+GRID = config["grid"]
+CAPTIONS = {
+    "fig3_residuals": ("fig3.rst", "Fig. 3 marker residuals"),
+    "fig4_errors_constant": ("fig4.rst", "Fig. 4 error vs rate (constant guess)"),
+    "fig5_errors_linear": ("fig5.rst", "Fig. 5 error vs rate (linear guess)"),
+    "fig6_error_evolution": ("fig6.rst", "Fig. 6 error per node"),
+    "fig7_shoulder_torques": ("fig7.rst", "Fig. 7 shoulder torques"),
+    "fig8_elbow_torques": ("fig8.rst", "Fig. 8 elbow torques"),
+    "fig9_wrist_torques": ("fig9.rst", "Fig. 9 wrist torques"),
+    "solver_effort": ("solver_effort.rst", "iterations and solve time"),
+}
+
+
+def solve_dir(trial, objective, init, rate):
+    return f"results/{trial}/solves/{objective}/{init}/n{rate}"
+
+
+def grid_keys():
+    return [(o, i, n) for o in GRID["objectives"] for i in GRID["inits"] for n in GRID["rates"]]
+
+
+def metrics_inputs(wildcards):
+    t = wildcards.trial
+    inputs = {
+        "marker_fit": f"results/{t}/marker_fit/stats.json",
+        "baseline": f"results/{t}/baseline/ik_spline.tsv",
+        "trajectories": [f"{solve_dir(t, *k)}/trajectory.tsv" for k in grid_keys()],
+        "stats": [f"{solve_dir(t, *k)}/stats.json" for k in grid_keys()],
+    }
+    truth = config["trials"][t].get("truth")
+    if truth:
+        inputs["truth"] = truth
+    return inputs
+
+
+def figure_inputs(wildcards):
+    t = wildcards.trial
+    return {
+        "errors": f"results/{t}/metrics/errors.tsv",
+        "evolution": f"results/{t}/metrics/error_evolution.tsv",
+        "marker_fit": f"results/{t}/marker_fit/trajectory.tsv",
+        "marker_fit_stats": f"results/{t}/marker_fit/stats.json",
+        "trajectories": [f"{solve_dir(t, *k)}/trajectory.tsv" for k in grid_keys()],
+    }
+
+
+def figure_outputs():
+    out = {}
+    for name, (caption, label) in CAPTIONS.items():
+        out[name] = report(
+            f"results/{{trial}}/figures/{name}.png",
+            caption=f"../../report/{caption}",
+            category="{trial}",
+            subcategory="5 Figures",
+            labels={"trial": "{trial}", "figure": label},
+        )
+        out[f"{name}_svg"] = f"results/{{trial}}/figures/{name}.svg"
+    out["findings"] = report(
+        "results/{trial}/findings.tsv",
+        caption="../../report/findings.rst",
+        category="{trial}",
+        subcategory="3 The paper's findings, checked",
+        labels={"trial": "{trial}", "item": "findings"},
+    )
+    out["smoothness"] = "results/{trial}/metrics/torque_smoothness.tsv"
+    return out
+
+
+def grid_targets(trial):
+    return [f"{solve_dir(trial, *k)}/stats.json" for k in grid_keys()]

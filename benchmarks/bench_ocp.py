@@ -1,0 +1,334 @@
+"""Benchmark of the optimal control problems: NLP build, solves, marker fit and scaling in N.
+
+Run: ``python benchmarks/bench_ocp.py [--repeats 5] [--quick]``.  Prints the machine, then the
+median (min, max) wall time and CPU time of each task over the repeats, never asserting on time.
+
+* the shipped trial (N = 49, config/config.yaml), its inputs made in a temporary directory by the
+  library functions (clean_trial, personalise, build_mechanics, solve_ik -> markers_clean.tsv,
+  model.json, ik.tsv -> load_trial_data):
+  (a) building one NLP (build_problem + casadi.nlpsol) per objective (target < 2 s);
+  (b) a solve of each hard-constraint objective at n = 1 with the linear guess (target < 1 s);
+  (c) the marker fit (marker_fit_step; target < 5 s);
+  with the IPOPT iteration counts and their ratios next to the paper's (the paper's marker fit
+  took about 20 times the iterations of the feasible solve and about 10 times those of the
+  torque solves);
+* scaling: synthetic trials made by ``python -m armocap.synth`` with movement windows of 2 s and
+  5 s (N = 199 and 499 steps at 100 Hz) next to the shipped one (N = 49): build and solve of
+  min_torque_change (n = 1, linear guess), time per N and the log-log slope (goal: 1, linear).
+
+Wall time on a shared machine includes other processes' load; the CPU time of this process is
+printed next to it (and the load average before each section).  The whole script takes about
+3-5 minutes on a 2-core machine (``--quick``: about 1-2 minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping
+
+import casadi as ca
+import numpy as np
+
+from armocap.cleaning import clean_trial, marker_array
+from armocap.config import CleaningSettings, TrialConfig, load_yaml, merged_cleaning, validate_config
+from armocap.experiments import TrialData, load_trial_data, marker_fit_step
+from armocap.files import write_tsv_atomic
+from armocap.guess import initial_guess, included_nodes
+from armocap.ik import solve_ik
+from armocap.mechanics import build_mechanics
+from armocap.ocp import HARD_CONSTRAINT_OBJECTIVES, OBJECTIVES, Problem, build_problem
+from armocap.personalise import personalise
+from armocap.result_tables import ik_table, reorder_markers, time_step
+from armocap.solve import OCPSettings, SolverSettings, SolveResult, epsilon_for, run_solve
+
+ROOT = Path(__file__).resolve().parents[1]
+TRIAL = "steering"
+PAPER_RATIO_FEASIBLE = 20.0  # marker fit iterations / feasible solve iterations (Gail et al.)
+PAPER_RATIO_TORQUE = 10.0  # marker fit iterations / torque solves' iterations
+
+
+# ---------------------------------------------------------------------------------------------
+# inputs
+# ---------------------------------------------------------------------------------------------
+
+
+def load_config() -> dict[str, Any]:
+    """config/config.yaml, validated (defaults filled in)."""
+    cfg = load_yaml(ROOT / "config" / "config.yaml")
+    return validate_config(cfg, ROOT / "config" / "schema.yaml", file=str(ROOT / "config" / "config.yaml"))
+
+
+def prepare_trial(
+    cfg: Mapping[str, Any], workdir: Path, *, overrides: Mapping[str, Any] | None = None, name: str = TRIAL
+) -> TrialData:
+    """The pipeline's inputs of one trial made in ``workdir`` and read back as TrialData.
+
+    The config's ``trials.steering`` entry, with ``overrides`` (e.g. another file and window),
+    goes through clean_trial, personalise, build_mechanics and solve_ik exactly as the rules
+    clean, personalise and ik do; the tables are written and read with load_trial_data.
+    """
+    entry = {**cfg["trials"][TRIAL], **dict(overrides or {})}
+    trial = TrialConfig.from_dict(name, entry, ROOT)
+    clean, _ = clean_trial(trial, CleaningSettings.from_dict(merged_cleaning(cfg["cleaning"], entry)))
+    model = personalise(clean, trial)
+    mech = build_mechanics(model, time_step(clean["t"]))
+    ik = solve_ik(mech, reorder_markers(marker_array(clean), mech.marker_names), q_start=model.q0)
+    workdir.mkdir(parents=True, exist_ok=True)
+    paths = {k: workdir / f"{name}_{k}" for k in ("markers_clean.tsv", "model.json", "ik.tsv")}
+    write_tsv_atomic(paths["markers_clean.tsv"], clean)
+    model.to_json(paths["model.json"])
+    write_tsv_atomic(paths["ik.tsv"], ik_table(clean["t"], ik, mech.marker_names))
+    return load_trial_data(paths["model.json"], paths["markers_clean.tsv"], paths["ik.tsv"], name)
+
+
+def synthetic_trial(cfg: Mapping[str, Any], workdir: Path, duration: float, cycles: int) -> TrialData:
+    """A longer synthetic trial from the synth CLI; window [0.20, 0.20 + duration - 0.01] s."""
+    stem = f"synth_{duration:g}s"
+    csv, truth = workdir / f"{stem}.csv", workdir / f"{stem}.truth.tsv"
+    subprocess.run(
+        [sys.executable, "-m", "armocap.synth", "--csv", str(csv), "--truth", str(truth),
+         "--move-duration", f"{duration:g}", "--cycles", str(cycles)],
+        check=True, stdout=subprocess.DEVNULL,
+    )  # fmt: skip
+    window = [0.20, round(0.20 + duration - 0.01, 6)]
+    return prepare_trial(cfg, workdir, overrides={"file": str(csv), "truth": str(truth), "window": window}, name=stem)
+
+
+# ---------------------------------------------------------------------------------------------
+# timing helpers
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Times:
+    wall: list[float]
+    cpu: list[float]
+
+
+def timed(fn: Callable[[], object], repeats: int) -> tuple[Times, list[object]]:
+    """Wall and CPU times (s) of ``repeats`` calls of ``fn``, and its return values."""
+    t = Times([], [])
+    out = []
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        out.append(fn())
+        t.wall.append(time.perf_counter() - w0)
+        t.cpu.append(time.process_time() - c0)
+    return t, out
+
+
+def fmt(values: list[float], unit: float = 1.0, name: str = "s") -> str:
+    med = statistics.median(values) / unit
+    return f"median {med:7.3f} {name} (min {min(values) / unit:.3f}, max {max(values) / unit:.3f}, n={len(values)})"
+
+
+def report(label: str, t: Times, target: str = "") -> None:
+    print(f"  {label:<44s} wall {fmt(t.wall)}  cpu {statistics.median(t.cpu):.3f} s {target}")
+
+
+def load() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+@contextlib.contextmanager
+def capture_nlpsol() -> Iterator[list[ca.Function]]:
+    """Record every solver that casadi.nlpsol makes (to read its per-call statistics)."""
+    made: list[ca.Function] = []
+    original = ca.nlpsol
+
+    def wrapped(*args: Any, **kwargs: Any) -> ca.Function:
+        solver = original(*args, **kwargs)
+        made.append(solver)
+        return solver
+
+    ca.nlpsol = wrapped
+    try:
+        yield made
+    finally:
+        ca.nlpsol = original
+
+
+def eval_seconds(solver: ca.Function) -> float:
+    """Wall time of the solver's NLP function evaluations (f, g, gradients, Jacobian, Hessian)."""
+    stats = solver.stats()
+    return float(sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_")))
+
+
+def build_nlp(data: TrialData, objective: str, solver: SolverSettings) -> tuple[Problem, ca.Function]:
+    """build_problem + the nlpsol construction (what one job spends before solving)."""
+    problem = build_problem(data.mech, data.n_steps, objective)
+    nlp = ca.nlpsol("dmocc", solver.name, problem.nlp, solver.casadi_options(problem))
+    return problem, nlp
+
+
+def solve_once(
+    data: TrialData, problem: Problem, residual_per_node: np.ndarray, *, rate: int, init: str,
+    settings: OCPSettings, solver: SolverSettings, guess: Any = None,
+) -> SolveResult:  # fmt: skip
+    """run_solve of ``problem`` at rate n with the ``init`` guess and the configured epsilon rule."""
+    if guess is None:
+        guess = initial_guess(data.mech, data.model.q0, data.ik_q, rate, init)
+    nodes = included_nodes(data.n_steps, rate)
+    eps = epsilon_for(residual_per_node, nodes, settings)
+    return run_solve(
+        data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=rate, init=init, guess=guess,
+        epsilon=eps, settings=settings, solver=solver,
+    )  # fmt: skip
+
+
+def marker_fit(data: TrialData, settings: OCPSettings, solver: SolverSettings) -> tuple[np.ndarray, SolveResult]:
+    _, stats, result = marker_fit_step(data, settings=settings, solver=solver, trial=TRIAL)
+    return np.asarray(stats["residual_per_node"], dtype=float), result
+
+
+def status_note(results: list[SolveResult]) -> str:
+    bad = [r.return_status for r in results if r.status != "success"]
+    return "" if not bad else f"  [{len(bad)} failed: {bad[0]}]"
+
+
+# ---------------------------------------------------------------------------------------------
+# main
+# ---------------------------------------------------------------------------------------------
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=None, help="runs per median (default 5, --quick 2)")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (2; 1 for the N = 499 scaling solve)")
+    args = parser.parse_args()
+    repeats = args.repeats or (2 if args.quick else 5)
+    wall_start = time.perf_counter()
+
+    print(f"platform: {platform.platform()}")
+    print(f"cpu: {platform.processor() or platform.machine()}; cpu count {os.cpu_count()}; "
+          f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')}")
+    print(f"python {platform.python_version()}; casadi {ca.__version__}; numpy {np.__version__}")
+    print(f"load average at start: {load()}; repeats: {repeats}")
+
+    cfg = load_config()
+    settings = OCPSettings.from_dict(cfg["ocp"])
+    solver = SolverSettings.from_dict(cfg["solver"])
+    print(f"settings: {settings}")
+    print(f"solver: {solver.name}, options {dict(solver.options)}, max_iter {solver.max_iter}, "
+          f"max_wall_time {solver.max_wall_time:g} s")
+
+    with tempfile.TemporaryDirectory(prefix="bench_ocp_") as tmp:
+        work = Path(tmp)
+        t0 = time.perf_counter()
+        data = prepare_trial(cfg, work)
+        print(f"\nshipped trial: N = {data.n_steps} steps, h = {data.mech.h:g} s "
+              f"(inputs made in {time.perf_counter() - t0:.2f} s: clean, personalise, mechanics, IK)")
+
+        # (a) build
+        print(f"\n(a) build one NLP: build_problem + nlpsol (target < 2 s)   [load {load()}]")
+        for obj in OBJECTIVES:
+            t, _ = timed(lambda obj=obj: build_nlp(data, obj, solver), repeats)
+            report(obj, t, "(target < 2 s)")
+
+        # (c) marker fit
+        print(f"\n(c) marker fit, paper 3.2.1 (marker_fit_step: build + IK-pose guess + solve)   [load {load()}]")
+        t, fits = timed(lambda: marker_fit(data, settings, solver), repeats)
+        residual_per_node, fit = fits[-1]
+        report("marker_fit_step, whole step", t, "(target < 5 s)")
+        fit_solve = [r.solve_s for _, r in fits]  # type: ignore[misc]
+        print(f"  {'marker fit, IPOPT solve only':<44s} wall {fmt(fit_solve)}")
+        print(f"  status {fit.status}, {fit.iterations} iterations, residual sum {fit.marker_residual_sum:.5g} m^2"
+              f"{status_note([r for _, r in fits])}")  # type: ignore[misc]
+
+        # (b) solves at n = 1
+        print(f"\n(b) solves at n = 1, linear guess, epsilon rule {settings.epsilon_rule}, "
+              f"delta {settings.epsilon_slack:g} (target < 1 s)   [load {load()}]")
+        iters: dict[str, int] = {"marker_fit": fit.iterations}
+        guess = initial_guess(data.mech, data.model.q0, data.ik_q, 1, "linear")
+        for obj in HARD_CONSTRAINT_OBJECTIVES:
+            problem = build_problem(data.mech, data.n_steps, obj)
+            _, results = timed(
+                lambda problem=problem: solve_once(data, problem, residual_per_node, rate=1, init="linear",
+                                                   settings=settings, solver=solver, guess=guess),
+                repeats,
+            )  # fmt: skip
+            res: list[SolveResult] = results  # type: ignore[assignment]
+            solve_times = Times([r.solve_s for r in res], [])
+            print(f"  {obj + ' (IPOPT solve)':<44s} wall {fmt(solve_times.wall)} (target < 1 s)")
+            last = res[-1]
+            print(f"  {'':<44s} {last.status}, {last.iterations} iterations, eq.5 margin "
+                  f"{100 * last.eq5_margin:.3f} %, nlpsol construction {statistics.median(r.build_s for r in res):.3f} s"
+                  f"{status_note(res)}")  # fmt: skip
+            iters[obj] = last.iterations
+
+        print("\n  IPOPT iterations and ratios (marker fit / other), ours vs the paper's:")
+        print("  " + ", ".join(f"{k} {v}" for k, v in iters.items()))
+        mf = iters["marker_fit"]
+        for obj, paper in (("feasible", PAPER_RATIO_FEASIBLE), ("min_torque", PAPER_RATIO_TORQUE),
+                           ("min_torque_change", PAPER_RATIO_TORQUE)):  # fmt: skip
+            ratio = mf / iters[obj] if iters[obj] > 0 else float("nan")
+            print(f"    marker_fit / {obj:<18s} ours {ratio:6.2f}   paper ~{paper:g}")
+        print("  (our marker fit starts from the per-frame IK poses, which are its minimiser up to the"
+              " coupling through u; the paper's SQP started elsewhere)")
+
+        # scaling
+        print(f"\nscaling: min_torque_change, n = 1, linear guess   [load {load()}]")
+        trials: list[TrialData] = [data]
+        for duration, cycles in ((2.0, 4), (5.0, 10)):
+            t0 = time.perf_counter()
+            trials.append(synthetic_trial(cfg, work, duration, cycles))
+            print(f"  synthetic trial --move-duration {duration:g} --cycles {cycles}: N = {trials[-1].n_steps} "
+                  f"(made in {time.perf_counter() - t0:.1f} s)")
+        rows = []
+        for d in trials:
+            reps = repeats if not (args.quick and d.n_steps > 400) else 1
+            res_per_node, fit_d = marker_fit(d, settings, solver)
+            bt, _ = timed(lambda d=d: build_nlp(d, "min_torque_change", solver), reps)
+            problem = build_problem(d.mech, d.n_steps, "min_torque_change")
+            guess_d = initial_guess(d.mech, d.model.q0, d.ik_q, 1, "linear")
+            with capture_nlpsol() as made:
+                _, results = timed(
+                    lambda d=d, problem=problem, r=res_per_node, g=guess_d: solve_once(
+                        d, problem, r, rate=1, init="linear", settings=settings, solver=solver, guess=g),
+                    reps,
+                )  # fmt: skip
+                res = results  # type: ignore[assignment]
+                evals = [eval_seconds(s) for s in made]
+            solve = [r.solve_s for r in res]
+            it = int(statistics.median(r.iterations for r in res))
+            rows.append({
+                "N": d.n_steps, "build": statistics.median(bt.wall), "solve": statistics.median(solve),
+                "iters": it, "evals": statistics.median(evals), "fit_s": fit_d.solve_s, "fit_it": fit_d.iterations,
+                "note": status_note(res),
+            })  # fmt: skip
+        print(f"\n  {'N':>4s} {'build s':>8s} {'ms/N':>6s} {'solve s':>8s} {'ms/N':>6s} {'iters':>5s} "
+              f"{'s/iter':>7s} {'ms/(iter N)':>11s} {'evals s':>8s} {'IPOPT-internal s':>16s} {'marker fit s (iters)':>21s}")
+        for r in rows:
+            n = r["N"]
+            print(f"  {n:4d} {r['build']:8.3f} {1e3 * r['build'] / n:6.2f} {r['solve']:8.3f} {1e3 * r['solve'] / n:6.2f} "
+                  f"{r['iters']:5d} {r['solve'] / r['iters']:7.3f} {1e3 * r['solve'] / (r['iters'] * n):11.3f} "
+                  f"{r['evals']:8.3f} {r['solve'] - r['evals']:16.3f} {r['fit_s']:14.3f} ({r['fit_it']}){r['note']}")
+        logn = np.log([r["N"] for r in rows])
+
+        def slope(key: Callable[[dict[str, Any]], float]) -> float:
+            return float(np.polyfit(logn, np.log([key(r) for r in rows]), 1)[0])
+
+        print("\n  log-log slope d log t / d log N (1 = linear):")
+        print(f"    build {slope(lambda r: r['build']):.2f}; solve {slope(lambda r: r['solve']):.2f}; "
+              f"solve per iteration {slope(lambda r: r['solve'] / r['iters']):.2f}; "
+              f"function evaluations {slope(lambda r: r['evals']):.2f}; "
+              f"IPOPT-internal (linear algebra) {slope(lambda r: max(r['solve'] - r['evals'], 1e-9)):.2f}")
+
+    print(f"\ntotal wall time {time.perf_counter() - wall_start:.1f} s; load average at end: {load()}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,129 @@
+# Results: the interpolation baseline, metrics of the grid, the figures, the summary across trials.
+
+
+rule ik_spline:
+    """Baseline without optimal control: IK poses at the included nodes joined by a cubic spline."""
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+    output:
+        table="results/{trial}/baseline/ik_spline.tsv",
+    log:
+        "results/{trial}/logs/ik_spline.log",
+    benchmark:
+        "results/{trial}/benchmarks/ik_spline.tsv"
+    params:
+        trial="{trial}",
+        rates=config["grid"]["rates"],
+        code=code_hash("experiments", "metrics"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/ik_spline.py"
+
+
+rule metrics:
+    """errors.tsv (one row per solve and baseline rate) and error_evolution.tsv (per node)."""
+    input:
+        unpack(metrics_inputs),
+    output:
+        errors=report(
+            "results/{trial}/metrics/errors.tsv",
+            caption="../../report/errors.rst",
+            category="{trial}",
+            subcategory="4 The grid",
+            labels={"trial": "{trial}", "item": "errors.tsv (grid table)"},
+        ),
+        evolution="results/{trial}/metrics/error_evolution.tsv",
+    log:
+        "results/{trial}/logs/metrics.log",
+    benchmark:
+        "results/{trial}/benchmarks/metrics.tsv"
+    params:
+        trial="{trial}",
+        grid=config["grid"],
+        code=code_hash("metrics"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/metrics.py"
+
+
+rule figures:
+    """The paper's figures (3-9), solver effort, joint-centre truth error, findings, smoothness."""
+    input:
+        unpack(figure_inputs),
+    output:
+        **figure_outputs(),
+    log:
+        "results/{trial}/logs/figures.log",
+    benchmark:
+        "results/{trial}/benchmarks/figures.tsv"
+    params:
+        trial="{trial}",
+        rates=config["grid"]["rates"],
+        code=code_hash("figure_set"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/figures.py"
+
+
+rule truth_figure:
+    """With a truth file: the elbow and wrist centres' error against the truth, per rate."""
+    input:
+        errors="results/{trial}/metrics/errors.tsv",
+    output:
+        png=report(
+            "results/{trial}/figures/joint_centre_errors.png",
+            caption="../../report/fig_truth.rst",
+            category="{trial}",
+            subcategory="5 Figures",
+            labels={"trial": "{trial}", "figure": "true joint-centre error"},
+        ),
+        svg="results/{trial}/figures/joint_centre_errors.svg",
+    log:
+        "results/{trial}/logs/truth_figure.log",
+    benchmark:
+        "results/{trial}/benchmarks/truth_figure.tsv"
+    params:
+        trial="{trial}",
+        code=code_hash("paper_figures"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/truth_figure.py"
+
+
+rule summary:
+    """All trials' grid tables in one: results/summary.tsv."""
+    input:
+        expand("results/{trial}/metrics/errors.tsv", trial=TRIALS),
+    output:
+        report(
+            "results/summary.tsv",
+            caption="../../report/summary.rst",
+            category="Across trials",
+            labels={"item": "summary.tsv"},
+        ),
+    log:
+        "results/logs/summary.log",
+    benchmark:
+        "results/benchmarks/summary.tsv"
+    params:
+        code=code_hash("files"),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/summary.py"

@@ -1,0 +1,22 @@
+"""Rule figures: the paper's figures, the findings table and the torque smoothness table."""
+
+from armocap.figure_set import FIGURES, make_figures, solve_keys
+from armocap.logs import step_log
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], f"figures {sm.params.trial}") as log:
+    findings = make_figures(
+        trial=sm.params.trial,
+        errors_path=sm.input.errors,
+        evolution_path=sm.input.evolution,
+        marker_fit_path=sm.input.marker_fit,
+        marker_fit_stats_path=sm.input.marker_fit_stats,
+        trajectories=solve_keys(sm.input.trajectories),
+        rates=sm.params.rates,
+        out={name: (sm.output[name], sm.output[f"{name}_svg"]) for name in FIGURES},
+        findings_path=sm.output.findings,
+        smoothness_path=sm.output.smoothness,
+    )
+    for r in findings.itertuples():
+        log.info("[%s] %s: %s", r.verdict, r.claim, r.this_run)

@@ -1,0 +1,14 @@
+"""Rule ik_spline: the interpolation baseline (IK poses at the included nodes, cubic spline)."""
+
+from armocap.experiments import load_trial_data
+from armocap.files import write_tsv_atomic
+from armocap.logs import step_log
+from armocap.metrics import baseline_table
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], f"ik_spline {sm.params.trial}") as log:
+    data = load_trial_data(sm.input.model, sm.input.clean, sm.input.ik, sm.params.trial)
+    table = baseline_table(data.mech, data.model.q0, data.ik_q, data.times, data.mbar, sm.params.rates)
+    log.info("baseline for rates %s: %d rows", sm.params.rates, len(table))
+    write_tsv_atomic(sm.output.table, table)

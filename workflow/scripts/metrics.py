@@ -1,0 +1,25 @@
+"""Rule metrics: errors.tsv and error_evolution.tsv of one trial's grid and baseline."""
+
+import pandas as pd
+
+from armocap import MODEL_MARKERS
+from armocap.files import write_tsv_atomic
+from armocap.logs import step_log
+from armocap.metrics import grid_metrics, load_solves, read_truth
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+grid = sm.params.grid
+
+with step_log(sm.log[0], f"metrics {sm.params.trial}") as log:
+    keys = [(o, i, n) for o in grid["objectives"] for i in grid["inits"] for n in grid["rates"]]
+    solves = load_solves((*k, t, s) for k, t, s in zip(keys, sm.input.trajectories, sm.input.stats))
+    baseline = pd.read_csv(sm.input.baseline, sep="\t")
+    times = next(iter(solves.values()))[0]["t"].to_numpy()
+    truth = read_truth(sm.input.truth, times, sm.params.trial) if "truth" in sm.input.keys() else None
+    errors, evolution = grid_metrics(sm.params.trial, solves, baseline, markers=MODEL_MARKERS,
+                                     rates=grid["rates"], truth=truth)
+    failed = errors[errors["status"] != "success"]
+    log.info("%d solves, %d failed: %s", len(errors), len(failed),
+             ", ".join(f"{r.objective}/{r.init}/n{r.rate_n}" for r in failed.itertuples()) or "none")
+    write_tsv_atomic(sm.output.errors, errors)
+    write_tsv_atomic(sm.output.evolution, evolution)

@@ -1,0 +1,13 @@
+"""Rule truth_figure: the elbow and wrist centres' error against the ground truth, per rate."""
+
+import pandas as pd
+
+from armocap.figures import save_figure
+from armocap.logs import step_log
+from armocap.paper_figures import plot_joint_centre_errors
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], f"truth_figure {sm.params.trial}"):
+    errors = pd.read_csv(sm.input.errors, sep="\t")
+    save_figure(plot_joint_centre_errors(errors, trial=sm.params.trial), sm.output.png, sm.output.svg)
