@@ -255,14 +255,14 @@ def main() -> None:
         guess = initial_guess(data.mech, data.model.q0, data.ik_q, 1, "linear")
         for obj in HARD_CONSTRAINT_OBJECTIVES:
             problem = build_problem(data.mech, data.n_steps, obj)
-            _, results = timed(
+            st, results = timed(
                 lambda problem=problem: solve_once(data, problem, residual_per_node, rate=1, init="linear",
                                                    settings=settings, solver=solver, guess=guess),
                 repeats,
             )  # fmt: skip
             res: list[SolveResult] = results  # type: ignore[assignment]
-            solve_times = Times([r.solve_s for r in res], [])
-            print(f"  {obj + ' (IPOPT solve)':<44s} wall {fmt(solve_times.wall)} (target < 1 s)")
+            print(f"  {obj + ' (IPOPT solve)':<44s} wall {fmt([r.solve_s for r in res])}  "
+                  f"cpu {statistics.median(st.cpu):.3f} s (whole run_solve) (target < 1 s)")
             last = res[-1]
             print(f"  {'':<44s} {last.status}, {last.iterations} iterations, eq.5 margin "
                   f"{100 * last.eq5_margin:.3f} %, nlpsol construction {statistics.median(r.build_s for r in res):.3f} s"
@@ -295,7 +295,7 @@ def main() -> None:
             problem = build_problem(d.mech, d.n_steps, "min_torque_change")
             guess_d = initial_guess(d.mech, d.model.q0, d.ik_q, 1, "linear")
             with capture_nlpsol() as made:
-                _, results = timed(
+                st, results = timed(
                     lambda d=d, problem=problem, r=res_per_node, g=guess_d: solve_once(
                         d, problem, r, rate=1, init="linear", settings=settings, solver=solver, guess=g),
                     reps,
@@ -306,16 +306,18 @@ def main() -> None:
             it = int(statistics.median(r.iterations for r in res))
             rows.append({
                 "N": d.n_steps, "build": statistics.median(bt.wall), "solve": statistics.median(solve),
+                "build_cpu": statistics.median(bt.cpu), "solve_cpu": statistics.median(st.cpu),
                 "iters": it, "evals": statistics.median(evals), "fit_s": fit_d.solve_s, "fit_it": fit_d.iterations,
                 "note": status_note(res),
             })  # fmt: skip
         print(f"\n  {'N':>4s} {'build s':>8s} {'ms/N':>6s} {'solve s':>8s} {'ms/N':>6s} {'iters':>5s} "
-              f"{'s/iter':>7s} {'ms/(iter N)':>11s} {'evals s':>8s} {'IPOPT-internal s':>16s} {'marker fit s (iters)':>21s}")
+              f"{'s/iter':>7s} {'ms/(iter N)':>11s} {'evals s':>8s} {'IPOPT-internal s':>16s} {'marker fit s (iters)':>21s}"
+              f" {'cpu: build s':>12s} {'solve s':>8s}")
         for r in rows:
             n = r["N"]
             print(f"  {n:4d} {r['build']:8.3f} {1e3 * r['build'] / n:6.2f} {r['solve']:8.3f} {1e3 * r['solve'] / n:6.2f} "
                   f"{r['iters']:5d} {r['solve'] / r['iters']:7.3f} {1e3 * r['solve'] / (r['iters'] * n):11.3f} "
-                  f"{r['evals']:8.3f} {r['solve'] - r['evals']:16.3f} {r['fit_s']:14.3f} ({r['fit_it']}){r['note']}")
+                  f"{r['evals']:8.3f} {r['solve'] - r['evals']:16.3f} {r['fit_s']:14.3f} ({r['fit_it']:4d}) {r['build_cpu']:12.3f} {r['solve_cpu']:8.3f}{r['note']}")
         logn = np.log([r["N"] for r in rows])
 
         def slope(key: Callable[[dict[str, Any]], float]) -> float:
@@ -326,6 +328,8 @@ def main() -> None:
               f"solve per iteration {slope(lambda r: r['solve'] / r['iters']):.2f}; "
               f"function evaluations {slope(lambda r: r['evals']):.2f}; "
               f"IPOPT-internal (linear algebra) {slope(lambda r: max(r['solve'] - r['evals'], 1e-9)):.2f}")
+        print(f"    cpu time: build {slope(lambda r: r['build_cpu']):.2f}; solve (whole run_solve) "
+              f"{slope(lambda r: r['solve_cpu']):.2f}; per iteration {slope(lambda r: r['solve_cpu'] / r['iters']):.2f}")
 
     print(f"\ntotal wall time {time.perf_counter() - wall_start:.1f} s; load average at end: {load()}")
 

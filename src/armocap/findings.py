@@ -2,7 +2,7 @@
 
 Each row: ``claim`` (what the paper says, section 4), ``paper`` (its number or statement),
 ``this_run`` (what the same measure gives here), ``verdict`` (``agree``, ``disagree``,
-``partly``, or ``n/a`` where the run lacks what the claim needs).
+``partly``, or ``no verdict`` where the run lacks what the claim needs or the claim does not apply (the text "n/a" would read as a missing value in most table readers)).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ def _ok(df: pd.DataFrame) -> pd.DataFrame:
 
 def _verdict(flag: bool | None, partly: bool = False) -> str:
     if flag is None:
-        return "n/a"
+        return "no verdict"
     return "agree" if flag else ("partly" if partly else "disagree")
 
 
@@ -48,7 +48,7 @@ def paper_findings(
         f"epsilon = {PAPER_EPSILON} m^2 (real recording, 50 samples)",
         f"residual sum {s:.4g} m^2, epsilon = {eps:.4g} m^2 with slack {marker_fit.get('epsilon_slack', 0):g} "
         f"(different data: a synthetic trial with {1000 * np.sqrt(s / max(1, 6 * 50)):.1f} mm RMS residual)",
-        "n/a")
+        "no verdict")
 
     # 2. iteration ratios
     it_mf = marker_fit.get("iterations")
@@ -65,7 +65,7 @@ def paper_findings(
             "initialised at the IK poses, which already solve the marker fit up to q0)",
             _verdict(agree))
     else:
-        row("The marker fit is by far the least efficient", "20x / 10x the iterations", "missing solves", "n/a")
+        row("The marker fit is by far the least efficient", "20x / 10x the iterations", "missing solves", "no verdict")
 
     # 3. constant initial guess fails below 20 Hz
     const = grid[grid["init"] == "constant"]
@@ -113,7 +113,7 @@ def paper_findings(
             _verdict(bool(best.all()), partly=bool(best.mean() > 0.5)))
     else:
         row("Error ordering of the three objectives (Fig. 5)", "feasible > physiological; min torque best to 12.5 Hz",
-            "missing successful solves", "n/a")
+            "missing successful solves", "no verdict")
 
     # 7. min torque change converges at every rate
     mtc = grid[(grid["objective"] == "min_torque_change") & (grid["init"] == "linear")]
@@ -150,7 +150,7 @@ def paper_findings(
             if len(common):
                 beats.append(f"{o} below the spline at {int((e[common] < base[common]).sum())}/{len(common)} rates")
         row("(beyond the paper) Physics and a physiological cost beat plain interpolation of the IK poses",
-            "not studied", "; ".join(beats) + " (error against each method's own 100 Hz result)", "n/a")
+            "not studied", "; ".join(beats) + " (error against each method's own 100 Hz result)", "no verdict")
     if "elbow_err_mean_mm" in errors.columns and errors["elbow_err_mean_mm"].notna().any():
         t = errors[(errors["init"].isin(["linear", "none"])) & (errors["status"] == "success")]
         summ = t.groupby("objective")[["elbow_err_mean_mm", "wrist_err_mean_mm"]].mean()
@@ -158,5 +158,5 @@ def paper_findings(
             "no ground truth in the paper",
             "mean over rates, elbow / wrist (mm): " + "; ".join(
                 f"{o} {r.elbow_err_mean_mm:.1f} / {r.wrist_err_mean_mm:.1f}" for o, r in summ.iterrows()),
-            "n/a")
+            "no verdict")
     return pd.DataFrame(rows)

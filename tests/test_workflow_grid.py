@@ -1,0 +1,80 @@
+"""End-to-end: a reduced grid through the real rules, the report, caching, the cluster path."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from workflow_util import edit_config, scratch_project, snakemake
+
+pytestmark = pytest.mark.slow
+
+RATES = [1, 3, 12]
+
+
+def reduce(config: dict) -> None:
+    config["grid"] = {"objectives": ["feasible", "min_torque_change"], "inits": ["constant", "linear"], "rates": RATES}
+    config["mechanics_checks"] = {"seed": 0, "duration": 1.0, "h": 0.01}
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    project = scratch_project(tmp_path_factory.mktemp("grid"))
+    edit_config(project, reduce)
+    run = snakemake(project, "-j2")
+    assert run.returncode == 0, (run.stdout + run.stderr)[-4000:]
+    return project
+
+
+def test_grid_metrics_and_report(project) -> None:
+    res = project / "results" / "steering"
+    errors = pd.read_csv(res / "metrics" / "errors.tsv", sep="\t")
+    assert len(errors) == 2 * 2 * len(RATES) + len(RATES)  # solves + the ik_spline baseline
+    grid = errors[errors["objective"] != "ik_spline"]
+    assert (grid["status"] == "success").all(), grid[["objective", "init", "rate_n", "return_status"]]
+    ref = grid[grid["rate_n"] == 1]
+    assert (ref["error_mean"] == 0).all()  # the reference compared with itself
+    assert (grid[grid["rate_n"] > 1]["error_mean"] > 0).all()
+    assert errors["k_max"].unique().tolist() == [48]  # min over n of n (49 div n) for n = 1, 3, 12
+    assert errors["elbow_err_mean_mm"].notna().all() and (errors["elbow_err_mean_mm"] < 30).all()
+    for objective in ("feasible", "min_torque_change"):
+        stats = json.loads((res / "solves" / objective / "linear" / "n12" / "stats.json").read_text())
+        assert stats["status"] == "success" and stats["max_constraint_violation"] < 1e-8
+        assert stats["included_nodes"] == [0, 12, 24, 36, 48]
+        traj = pd.read_csv(res / "solves" / objective / "linear" / "n12" / "trajectory.tsv", sep="\t")
+        assert len(traj) == 50 and traj["tau0"].isna().tolist() == [False] * 49 + [True]
+    findings = pd.read_csv(res / "findings.tsv", sep="\t")
+    assert set(findings["verdict"]) <= {"agree", "disagree", "partly", "no verdict"} and len(findings) >= 8
+    for name in ("fig3_residuals", "fig5_errors_linear", "fig7_shoulder_torques", "joint_centre_errors"):
+        assert (res / "figures" / f"{name}.png").stat().st_size > 10_000
+    report = project / "results" / "report.html"
+    assert report.exists() and report.stat().st_size > 100_000
+    assert (project / "results" / "summary.tsv").exists()
+
+
+def test_second_run_does_nothing(project) -> None:
+    again = snakemake(project, "-j2")
+    assert again.returncode == 0
+    assert "Nothing to be done" in again.stdout + again.stderr
+
+
+def test_changing_one_axis_reruns_only_what_depends_on_it(project) -> None:
+    edit_config(project, lambda c: c["grid"].update(rates=[1, 3, 12, 13]))
+    plan = snakemake(project, "-n", "--quiet", "rules")
+    assert plan.returncode == 0, plan.stderr[-2000:]
+    text = plan.stdout
+    assert "solve" in text and "metrics" in text
+    for untouched in ("clean", "personalise", "marker_fit", "verify_mechanics"):
+        assert f"\n{untouched} " not in text and not text.startswith(f"{untouched} "), text
+    edit_config(project, lambda c: c["grid"].update(rates=RATES))
+
+
+def test_cluster_profile_plans_and_generic_cluster_executor_runs(project) -> None:
+    dry = snakemake(project, "--profile", "profiles/slurm", "-n", "--forcerun", "solve")
+    assert dry.returncode == 0, (dry.stdout + dry.stderr)[-3000:]
+    run = snakemake(project, "--executor", "cluster-generic", "--cluster-generic-submit-cmd", "bash",
+                    "-j2", "--forcerun", "figures", "--latency-wait", "5")
+    assert run.returncode == 0, (run.stdout + run.stderr)[-3000:]
+    assert (project / "results" / "steering" / "figures" / "fig6_error_evolution.png").exists()
