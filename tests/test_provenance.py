@@ -1,0 +1,41 @@
+"""The cache tells the truth: a rule's code hash changes exactly when code it imports changes."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from armocap import provenance
+
+
+@pytest.fixture
+def package_copy(tmp_path, monkeypatch):
+    dest = tmp_path / "armocap"
+    shutil.copytree(provenance.PACKAGE_DIR, dest, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(provenance, "PACKAGE_DIR", dest)
+    provenance._code_hash.cache_clear()
+    yield dest
+    provenance._code_hash.cache_clear()
+
+
+def test_closure_follows_imports_transitively(package_copy) -> None:
+    names = {p.name for p in provenance.module_closure(["experiments"])}
+    assert {"experiments.py", "ocp.py", "mechanics.py", "model.py", "cleaning.py", "readers.py"} <= names
+    assert "paper_figures.py" not in names and "synth.py" not in names
+
+
+def test_an_edit_reruns_dependents_only(package_copy) -> None:
+    before_solve = provenance.code_hash("experiments")
+    before_sta = provenance.code_hash("sta", "figures")
+    path = package_copy / "mechanics.py"
+    path.write_text(path.read_text() + "\n# an edit\n")
+    provenance._code_hash.cache_clear()
+    assert provenance.code_hash("experiments") != before_solve  # the solves import the mechanics
+    assert provenance.code_hash("sta", "figures") == before_sta  # Table 1 does not
+
+
+def test_versions_and_commit_are_reported() -> None:
+    v = provenance.versions()
+    assert v["casadi"] != "not installed" and v["numpy"] != "not installed"
+    assert isinstance(provenance.git_commit(), str)
