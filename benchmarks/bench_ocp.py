@@ -278,6 +278,15 @@ def main() -> None:
             print(f"    marker_fit / {obj:<18s} ours {ratio:6.2f}   paper ~{paper:g}")
         print("  (our marker fit starts from the per-frame IK poses, which are its minimiser up to the"
               " coupling through u; the paper's SQP started elsewhere)")
+        cold_guess = initial_guess(data.mech, data.model.q0, data.ik_q, data.n_steps, "constant")
+        cold = run_solve(
+            data.mech, build_problem(data.mech, data.n_steps, "marker_fit"), q0=data.model.q0, mbar=data.mbar,
+            rate=1, init="held q0", guess=cold_guess, epsilon=np.inf, settings=settings, solver=solver,
+        )  # fmt: skip
+        print(f"  marker fit from a cold start (frame 0's pose held to node N-1): {cold.status}, "
+              f"{cold.iterations} iterations, solve {cold.solve_s:.2f} s, residual sum {cold.marker_residual_sum:.5g} m^2;"
+              f" ratios {cold.iterations / iters['feasible']:.1f} (feasible), {cold.iterations / iters['min_torque']:.1f}"
+              f" (min_torque), {cold.iterations / iters['min_torque_change']:.1f} (min_torque_change)")
 
         # scaling
         print(f"\nscaling: min_torque_change, n = 1, linear guess   [load {load()}]")

@@ -26,7 +26,13 @@ rule clean:
         raw=raw_file,
     output:
         table="results/{trial}/markers_clean.tsv",
-        summary="results/{trial}/cleaning.json",
+        summary=report(
+            "results/{trial}/cleaning.json",
+            caption="../../report/cleaning.rst",
+            category="{trial}",
+            subcategory="1 Data and soft-tissue artefacts",
+            labels={"trial": "{trial}", "item": "cleaning summary"},
+        ),
     log:
         "results/{trial}/logs/clean.log",
     benchmark:

@@ -1,0 +1,88 @@
+"""Benchmark the whole default pipeline: wall time from clean, the no-op rerun, and where time goes.
+
+Usage: python benchmarks/bench_pipeline.py [--runs 3] [--cores 2]
+
+For each run: a scratch copy of the project, `snakemake -j<cores>` from clean (timed), then the
+same command again with nothing to do (timed).  Then the per-job records that every rule writes
+(results/**/benchmarks/*.tsv) are summed per rule, and the solver's own time (build + solve, from
+each stats.json) is set against each solve job's wall time: the rest is process start-up, imports
+and file I/O.  Prints medians over the runs and the machine it ran on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ITEMS = ("Snakefile", "workflow", "config", "report", "profiles", "data")
+
+
+def scratch(dest: Path) -> Path:
+    for item in ITEMS:
+        src = ROOT / item
+        (shutil.copytree if src.is_dir() else shutil.copy2)(src, dest / item)
+    return dest
+
+
+def run(project: Path, cores: int) -> float:
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "snakemake", f"-j{cores}"], cwd=project, env=env,
+                          capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        sys.exit(f"snakemake failed:\n{done.stderr[-3000:]}")
+    return wall
+
+
+def breakdown(project: Path) -> dict[str, float]:
+    per_rule: dict[str, float] = defaultdict(float)
+    for f in (project / "results").rglob("benchmarks/**/*.tsv"):
+        rel = f.relative_to(project / "results")
+        rule = "solve" if "solves" in rel.parts else f.stem
+        lines = f.read_text().splitlines()
+        per_rule[rule] += float(lines[1].split("\t")[0])
+    solver = 0.0
+    for s in (project / "results").rglob("solves/**/stats.json"):
+        d = json.loads(s.read_text())
+        solver += d["build_s"] + d["solve_s"]
+    per_rule["solve: solver (build + solve)"] = solver
+    per_rule["solve: start-up, imports, I/O"] = per_rule["solve"] - solver
+    return dict(per_rule)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--cores", type=int, default=2)
+    args = ap.parse_args()
+    print(f"machine: {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}")
+    full, noop, parts = [], [], defaultdict(list)
+    for i in range(args.runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            project = scratch(Path(tmp))
+            full.append(run(project, args.cores))
+            noop.append(run(project, args.cores))
+            for k, v in breakdown(project).items():
+                parts[k].append(v)
+        print(f"run {i + 1}: whole pipeline {full[-1]:.1f} s, no-op rerun {noop[-1]:.1f} s", flush=True)
+    print(f"\nmedian over {args.runs} runs: whole pipeline {statistics.median(full):.1f} s "
+          f"(target < 90 s), no-op rerun {statistics.median(noop):.1f} s (target < 5 s)")
+    print("\njob wall time summed per rule (s, median over runs; 2 jobs run at once):")
+    for k in sorted(parts, key=lambda k: -statistics.median(parts[k])):
+        print(f"  {k:34s} {statistics.median(parts[k]):8.1f}")
+
+
+if __name__ == "__main__":
+    main()
