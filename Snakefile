@@ -16,9 +16,10 @@ include: "workflow/rules/data.smk"
 include: "workflow/rules/model.smk"
 include: "workflow/rules/ocp.smk"
 include: "workflow/rules/results.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:
     input:
-        final_targets(),
+        all_targets(),
     default_target: True

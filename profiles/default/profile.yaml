@@ -6,5 +6,3 @@ rerun-incomplete: true
 keep-going: true
 latency-wait: 5
 show-failed-logs: true
-report: results/report.html     # the HTML report, rebuilt at the end of every run
-report-after-run: true

@@ -8,8 +8,6 @@ latency-wait: 60             # s to wait for output files on a shared file syste
 retries: 1                   # a job killed by the cluster (node failure, pre-emption) is tried again
 rerun-incomplete: true
 keep-going: true             # a failed job never stops the other solves
-report: results/report.html
-report-after-run: true
 default-resources:
   # Set your partition and account here (or per run: --default-resources slurm_partition=...):
   # slurm_partition: "compute"

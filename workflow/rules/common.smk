@@ -64,6 +64,11 @@ def final_targets():
     return targets
 
 
+def all_targets():
+    """What `snakemake -j2` builds: every final target, then the HTML report."""
+    return [*final_targets(), "results/report.html"]
+
+
 GRID = config["grid"]
 CAPTIONS = {
     "fig3_residuals": ("fig3.rst", "Fig. 3 marker residuals"),
@@ -134,3 +139,8 @@ def figure_outputs():
 
 def grid_targets(trial):
     return [f"{solve_dir(trial, *k)}/stats.json" for k in grid_keys()]
+
+
+def report_inputs():
+    """Everything the report shows: all final targets."""
+    return final_targets()

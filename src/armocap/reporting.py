@@ -1,0 +1,39 @@
+"""Build the HTML report with Snakemake's own machinery (``snakemake --report``), from a job.
+
+The report job runs ``snakemake --report`` in a child process with the run's effective config
+written to a temporary YAML file, so trials added with ``--configfile`` or ``--config`` appear in
+the report too.  The library does not import Snakemake; it starts it as a program.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from armocap.errors import ArmocapError
+from armocap.files import atomic_path
+
+
+def build_report(snakefile: str | os.PathLike[str], config: Mapping[str, Any], output: str | os.PathLike[str]) -> str:
+    """Write the self-contained HTML report to ``output`` (atomically); returns Snakemake's output."""
+    snakefile = Path(snakefile).resolve()
+    with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as fh:
+        yaml.safe_dump(dict(config), fh, sort_keys=False)
+        cfg = fh.name
+    try:
+        with atomic_path(output, suffix=".html") as tmp:
+            cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(snakefile), "--configfile", cfg,
+                   "--report", str(Path(tmp).resolve()), "--nolock", "--workflow-profile", "none", "all"]
+            env = {k: v for k, v in os.environ.items() if k != "SNAKEMAKE_PROFILE"}
+            done = subprocess.run(cmd, cwd=snakefile.parent, capture_output=True, text=True, env=env)
+            if done.returncode != 0:
+                raise ArmocapError(f"snakemake --report failed:\n{done.stderr[-3000:]}", file=str(output))
+        return (done.stdout + done.stderr).strip().splitlines()[-1] if (done.stdout + done.stderr).strip() else ""
+    finally:
+        os.unlink(cfg)

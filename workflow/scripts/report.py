@@ -1,0 +1,10 @@
+"""Rule report: build results/report.html by Snakemake's report machinery for this run's config."""
+
+from armocap.logs import step_log
+from armocap.reporting import build_report
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], "report") as log:
+    out = build_report(sm.params.snakefile, sm.params.config, sm.output[0])
+    log.info(out)
