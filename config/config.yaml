@@ -62,7 +62,7 @@ solver:
   name: ipopt           # ipopt (exact Hessian, default) | sqpmethod (CasADi's SQP, the paper's method)
   max_iter: 1000        # per solve; hitting it is a failed solve
   max_wall_time: 60     # s per solve; hitting it is a failed solve
-  ipopt: {tol: 1.0e-8}
+  ipopt: {tol: 1.0e-8, constr_viol_tol: 1.0e-10}   # solutions are re-checked: |g|, |eq. 2| <= ocp.check_tolerance
   sqpmethod: {qpsol: osqp, convexify_strategy: eigen-clip}   # a sparse QP solver: dense qpOASES takes minutes here
 
 grid:

@@ -231,7 +231,7 @@ properties:
       ipopt:
         description: IPOPT's own options, passed through (e.g. tol, linear_solver, mu_strategy)
         type: object
-        default: {tol: 1.0e-8}
+        default: {tol: 1.0e-8, constr_viol_tol: 1.0e-10}
       sqpmethod:
         description: CasADi sqpmethod's own options, passed through (e.g. qpsol, convexify_strategy)
         type: object
