@@ -135,6 +135,7 @@ def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
         jac = ca.jacobian(c, z)
         hess = ca.triu(ca.hessian(ca.dot(lam, c), z)[0])
         out[name] = ca.Function(name, [z, *extra], [c, jac])
+        out[name + "_value"] = ca.Function(name + "_value", [z, *extra], [c])  # g alone: no Jacobian work
         out[name + "_hess"] = ca.Function(name + "_hess", [z, lam, *extra], [hess])
     # marker term: per node, the Hessian of sum_j w_j ||C_j q - mbar_j||^2 is sum_j w_j 2 C_j^T C_j
     w = ca.SX.sym("w", N_MARKERS)
@@ -228,7 +229,16 @@ def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
     z_del = ca.vertcat(q_all[:, : n - 1], q_all[:, 1:n], q_all[:, 2:], tau[:, : n - 1], tau[:, 1:])
     c_del, j_del = stage["del"].map(n - 1)(z_del)
     h_del = stage["del_hess"].map(n - 1)(z_del, lam_st[N_Q:, 1:])
-    g_stage = ca.reshape(ca.vertcat(c_rep, ca.horzcat(c_start, c_del)), -1, 1)
+    g_stage = ca.reshape(ca.vertcat(c_rep, ca.horzcat(c_start, c_del)), -1, 1)  # for jac_g
+    # the NLP's g evaluates value-only stage Functions: IPOPT calls g twice per iteration
+    g_value = ca.reshape(
+        ca.vertcat(
+            stage["rep_value"].map(n)(z_rep),
+            ca.horzcat(stage["start_value"](z_start, q0), stage["del_value"].map(n - 1)(z_del)),
+        ),
+        -1,
+        1,
+    )
 
     # global indices of the local variables of every stage (-1: a parameter)
     qi = np.vstack([np.full(N_Q, -1), lay.q_index()])  # row k = q_k
@@ -255,9 +265,10 @@ def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
     jac.add(j_start, stage["start"].sparsity_out(1), row_dyn[:1], col_start)
     jac.add(j_del, stage["del"].sparsity_out(1), row_dyn[1:], col_del)
     j_g = jac.build()
-    g = g_stage
+    g, g_nlp = g_stage, g_value
     if hard:
         g = ca.vertcat(g, s_sum * inv_eps - 1.0)  # eq. 5, scaled
+        g_nlp = ca.vertcat(g_nlp, s_sum * inv_eps - 1.0)
         eq5_row = ca.MX(ca.Sparsity.triplet(1, lay.n_x, [0] * (N_Q * n), lay.q_index().ravel().tolist()),
                         ca.reshape(grad_s_q * inv_eps, -1, 1))
         j_g = ca.vertcat(j_g, eq5_row)
@@ -296,7 +307,7 @@ def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
         hess = hess + lam_f * hess_obj
     hess = ca.triu(hess)
 
-    nlp = {"x": x, "p": p, "f": f, "g": g}
+    nlp = {"x": x, "p": p, "f": f, "g": g_nlp}
     jac_g = ca.Function("nlp_jac_g", [x, p], [g, j_g], ["x", "p"], ["g", "jac_g_x"])
     hess_lag = ca.Function(
         "nlp_hess_l", [x, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
