@@ -21,8 +21,10 @@ def package_copy(tmp_path, monkeypatch):
 
 def test_closure_follows_imports_transitively(package_copy) -> None:
     names = {p.name for p in provenance.module_closure(["experiments"])}
-    assert {"experiments.py", "ocp.py", "mechanics.py", "model.py", "cleaning.py", "readers.py"} <= names
-    assert "paper_figures.py" not in names and "synth.py" not in names
+    assert {"experiments.py", "ocp.py", "mechanics.py", "model.py", "clean_table.py", "errors.py"} <= names
+    # the solves read the clean table, not the recording: the readers and the cleaner are not theirs
+    assert not names & {"paper_figures.py", "synth.py", "cleaning.py", "readers.py", "config.py"}
+    assert {"cleaning.py", "readers.py", "config.py"} <= {p.name for p in provenance.module_closure(["cleaning"])}
 
 
 def test_an_edit_reruns_dependents_only(package_copy) -> None:

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from armocap import MODEL_MARKERS
+from armocap.clean_table import CLEAN_COLUMNS, marker_array, read_clean  # noqa: F401 (re-exported)
 from armocap.config import CleaningSettings, TrialConfig
 from armocap.errors import ArmocapError, DataError
 from armocap.readers import Recording, read_recording
@@ -308,29 +309,3 @@ def clean_trial(trial: TrialConfig, settings: CleaningSettings) -> tuple[pd.Data
         return clean_recording(rec, trial, settings)
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=trial.file) from exc
-
-
-CLEAN_COLUMNS: tuple[str, ...] = (
-    "t",
-    *(f"{m}_{a}" for m in MODEL_MARKERS for a in "xyz"),
-    *(f"shoulder_{a}" for a in "xyz"),
-    *(f"{m}_filled" for m in MODEL_MARKERS),
-)
-"""The columns of ``markers_clean.tsv``, in order."""
-
-
-def read_clean(path: str) -> pd.DataFrame:
-    """Read ``markers_clean.tsv`` and check its columns (DataError naming the missing ones)."""
-    try:
-        df = pd.read_csv(path, sep="\t")
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise DataError(f"cannot read cleaned markers: {exc}", file=path) from exc
-    missing = [c for c in CLEAN_COLUMNS if c not in df.columns]
-    if missing:
-        raise DataError(f"cleaned-marker table lacks columns {missing}", file=path, field=missing[0])
-    return df
-
-
-def marker_array(df: pd.DataFrame) -> np.ndarray:
-    """Model marker positions from a clean table, shape (n_frames, 6, 3), m, NaN where missing."""
-    return np.stack([df[[f"{m}_{a}" for a in "xyz"]].to_numpy(dtype=float) for m in MODEL_MARKERS], axis=1)

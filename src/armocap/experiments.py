@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from armocap.cleaning import marker_array, read_clean
+from armocap.clean_table import marker_array, read_clean
 from armocap.errors import ConfigError, DataError
 from armocap.guess import Guess, included_nodes, initial_guess, project_chain
 from armocap.mechanics import Mechanics, build_mechanics

@@ -2,7 +2,7 @@
 
 import time
 
-from armocap.cleaning import marker_array, read_clean
+from armocap.clean_table import marker_array, read_clean
 from armocap.files import write_tsv_atomic
 from armocap.ik import solve_ik
 from armocap.logs import step_log

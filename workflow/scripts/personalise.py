@@ -1,6 +1,6 @@
 """Rule personalise: build the personalised arm from the first clean frame and write model.json."""
 
-from armocap.cleaning import read_clean
+from armocap.clean_table import read_clean
 from armocap.config import TrialConfig
 from armocap.logs import step_log
 from armocap.personalise import personalise

@@ -1,6 +1,6 @@
 """Rule sta_stats: Table 1 (pairwise distances on rigid segments) and its figure."""
 
-from armocap.cleaning import read_clean
+from armocap.clean_table import read_clean
 from armocap.figures import plot_sta_distances, save_figure
 from armocap.files import write_tsv_atomic
 from armocap.logs import step_log
