@@ -6,8 +6,12 @@ do not import the readers, the config validator and their dependencies (start-up
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 from armocap import MODEL_MARKERS
 from armocap.errors import DataError
@@ -21,8 +25,10 @@ CLEAN_COLUMNS: tuple[str, ...] = (
 """The columns of ``markers_clean.tsv``, in order."""
 
 
-def read_clean(path: str) -> pd.DataFrame:
+def read_clean(path: str) -> "pd.DataFrame":
     """Read ``markers_clean.tsv`` and check its columns (DataError naming the missing ones)."""
+    import pandas as pd
+
     try:
         df = pd.read_csv(path, sep="\t")
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -33,6 +39,23 @@ def read_clean(path: str) -> pd.DataFrame:
     return df
 
 
-def marker_array(df: pd.DataFrame) -> np.ndarray:
+def read_clean_columns(path: str) -> dict[str, np.ndarray]:
+    """:func:`read_clean` without pandas (for the solve jobs): the table as float columns."""
+    from armocap.files import read_columns
+
+    try:
+        cols = read_columns(path)
+    except (OSError, ValueError) as exc:
+        raise DataError(f"cannot read cleaned markers: {exc}", file=path) from exc
+    missing = [c for c in CLEAN_COLUMNS if c not in cols]
+    if missing:
+        raise DataError(f"cleaned-marker table lacks columns {missing}", file=path, field=missing[0])
+    return cols
+
+
+def marker_array(table: "pd.DataFrame | dict[str, np.ndarray]") -> np.ndarray:
     """Model marker positions from a clean table, shape (n_frames, 6, 3), m, NaN where missing."""
-    return np.stack([df[[f"{m}_{a}" for a in "xyz"]].to_numpy(dtype=float) for m in MODEL_MARKERS], axis=1)
+    return np.stack(
+        [np.column_stack([np.asarray(table[f"{m}_{a}"], dtype=float) for a in "xyz"]) for m in MODEL_MARKERS],
+        axis=1,
+    )

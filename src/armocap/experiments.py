@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
-from armocap.clean_table import marker_array, read_clean
+from armocap.clean_table import marker_array, read_clean_columns
 from armocap.errors import ConfigError, DataError
+from armocap.files import Columns, read_columns
 from armocap.guess import Guess, included_nodes, initial_guess, project_chain
 from armocap.mechanics import Mechanics, build_mechanics
 from armocap.model import N_Q, ArmModel
@@ -54,24 +54,26 @@ class TrialData:
 def load_trial_data(model_path: str | Path, clean_path: str | Path, ik_path: str | Path, trial: str) -> TrialData:
     """Read the model, the clean markers and the IK poses, and build the mechanics at their h."""
     model = ArmModel.from_json(model_path)
-    clean = read_clean(str(clean_path))
-    times = clean["t"].to_numpy(dtype=float)
+    clean = read_clean_columns(str(clean_path))
+    times = clean["t"]
     steps = np.diff(times)
     h = float(np.median(steps))
     if np.abs(steps - h).max() > 1e-6 * max(h, 1.0):
         raise DataError("the clean markers are not equally spaced in time", trial=trial, file=str(clean_path), field="t")
-    ik = pd.read_csv(ik_path, sep="\t")
+    try:
+        ik = read_columns(ik_path)
+    except (OSError, ValueError) as exc:
+        raise DataError(f"cannot read the IK table: {exc}", trial=trial, file=str(ik_path)) from exc
     cols = [f"q{i}" for i in range(N_Q)]
-    missing = [c for c in cols if c not in ik.columns]
+    missing = [c for c in cols if c not in ik]
     if missing:
         raise DataError(f"IK table lacks columns {missing[:3]}...", trial=trial, file=str(ik_path), field=missing[0])
-    if len(ik) != len(times):
-        raise DataError(
-            f"IK table has {len(ik)} rows but the clean markers {len(times)}", trial=trial, file=str(ik_path)
-        )
+    n_ik = len(ik[cols[0]])
+    if n_ik != len(times):
+        raise DataError(f"IK table has {n_ik} rows but the clean markers {len(times)}", trial=trial, file=str(ik_path))
     # h is rounded to 1e-9 s so that a recording's float time stamps give one reproducible step
     return TrialData(model=model, mech=build_mechanics(model, round(h, 9)), times=times,
-                     mbar=marker_array(clean), ik_q=ik[cols].to_numpy(dtype=float))
+                     mbar=marker_array(clean), ik_q=np.column_stack([ik[c] for c in cols]))
 
 
 def _check_rate(rate: int, n_steps: int, trial: str) -> None:
@@ -83,7 +85,7 @@ def _check_rate(rate: int, n_steps: int, trial: str) -> None:
         )
 
 
-def _tables(data: TrialData, result: SolveResult, extra: dict[str, Any]) -> tuple[pd.DataFrame, dict[str, Any]]:
+def _tables(data: TrialData, result: SolveResult, extra: dict[str, Any]) -> tuple[Columns, dict[str, Any]]:
     table = trajectory_table(data.mech, result, data.times, data.mbar)
     residuals = marker_residual_norms(data.mech, result.q, data.mbar)
     stats = stats_dict(result, data.mbar, residuals, extra={**extra, "versions": versions()})
@@ -92,7 +94,7 @@ def _tables(data: TrialData, result: SolveResult, extra: dict[str, Any]) -> tupl
 
 def marker_fit_step(
     data: TrialData, *, settings: OCPSettings, solver: SolverSettings, trial: str
-) -> tuple[pd.DataFrame, dict[str, Any], SolveResult]:
+) -> tuple[Columns, dict[str, Any], SolveResult]:
     """Paper section 3.2.1 at the full rate, initialised with the IK poses; derives epsilon."""
     t0 = time.perf_counter()
     problem = build_problem(data.mech, data.n_steps, "marker_fit")
@@ -143,7 +145,7 @@ def solve_step(
     settings: OCPSettings,
     solver: SolverSettings,
     trial: str,
-) -> tuple[pd.DataFrame, dict[str, Any], SolveResult]:
+) -> tuple[Columns, dict[str, Any], SolveResult]:
     """One solve of the grid: ``objective`` with the ``init`` guess at measurement rate n."""
     if objective not in OBJECTIVES or objective == "marker_fit":
         raise ConfigError(f"unknown objective {objective!r}", trial=trial, field="grid.objectives")

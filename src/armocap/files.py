@@ -11,10 +11,12 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Iterator, Mapping
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 FLOAT_FORMAT: str | None = None
 """Float format of result tables: None writes the shortest text that reads back to the same
@@ -81,10 +83,65 @@ def write_json_atomic(path: str | os.PathLike[str], data: Any) -> None:
         tmp.write_text(json.dumps(nan_to_none(jsonable(data)), indent=2) + "\n")
 
 
-def write_tsv_atomic(path: str | os.PathLike[str], df: pd.DataFrame, float_format: str | None = FLOAT_FORMAT) -> None:
+def write_tsv_atomic(path: str | os.PathLike[str], df: "pd.DataFrame", float_format: str | None = FLOAT_FORMAT) -> None:
     """Write a tab-separated table (no index, empty cells for NaN) atomically."""
     with atomic_path(path) as tmp:
         df.to_csv(tmp, sep="\t", index=False, float_format=float_format, na_rep="", lineterminator="\n")
+
+
+# A numeric table as plain columns, for the solve jobs: importing pandas costs more start-up time
+# than a solve's file I/O.  The text is the same as write_tsv_atomic's (tests compare the bytes).
+Columns = Mapping[str, np.ndarray]
+
+
+def _cell(x: float) -> str:
+    return "" if x != x else repr(x)  # NaN -> empty cell; repr: the shortest exact text
+
+
+def write_columns_atomic(path: str | os.PathLike[str], columns: Columns) -> None:
+    """Write float columns (equal lengths) as a tab-separated table, atomically, without pandas."""
+    names = list(columns)
+    data = [np.asarray(columns[c], dtype=float).tolist() for c in names]
+    lengths = {len(col) for col in data}
+    if len(lengths) > 1:
+        raise ValueError(f"columns of unequal length: {sorted(lengths)}")
+    lines = ["\t".join(names)]
+    lines += ["\t".join(map(_cell, row)) for row in zip(*data)]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+
+
+def read_columns(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """Read a numeric tab-separated table (header row; empty cells are NaN) as float columns.
+
+    Raises ValueError (with the line and column) for a cell that is not a number or a row of the
+    wrong length, and OSError for a missing file; callers turn both into the project's errors.
+    """
+    text = Path(path).read_text()
+    lines = text.splitlines()
+    if not lines or not lines[0].strip():
+        raise ValueError("the table is empty")
+    names = lines[0].split("\t")
+    rows = []
+    for i, line in enumerate(lines[1:], start=2):
+        cells = line.split("\t")
+        if len(cells) != len(names):
+            raise ValueError(f"line {i} has {len(cells)} cells, the header {len(names)}")
+        try:
+            rows.append([float(c) if c else np.nan for c in cells])
+        except ValueError:
+            bad = next(j for j, c in enumerate(cells) if c and not _is_float(c))
+            raise ValueError(f"line {i}, column {names[bad]!r}: {cells[bad]!r} is not a number") from None
+    values = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    return {name: values[:, j] for j, name in enumerate(names)}
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:

@@ -24,7 +24,6 @@ from typing import Any, Mapping
 
 import casadi as ca
 import numpy as np
-import pandas as pd
 
 from armocap import MODEL_MARKERS
 from armocap.guess import Guess, included_nodes
@@ -294,8 +293,8 @@ def run_solve(
     )
 
 
-def trajectory_table(mech: Mechanics, result: SolveResult, times: np.ndarray, mbar: np.ndarray) -> pd.DataFrame:
-    """The ``trajectory.tsv`` contract: one row per node (see README, "Result files")."""
+def trajectory_table(mech: Mechanics, result: SolveResult, times: np.ndarray, mbar: np.ndarray) -> dict[str, np.ndarray]:
+    """The ``trajectory.tsv`` contract as columns, one row per node (see README, "Result files")."""
     q = result.q
     n1 = q.shape[0]
     cols: dict[str, np.ndarray] = {"t": np.asarray(times, dtype=float)}
@@ -315,7 +314,7 @@ def trajectory_table(mech: Mechanics, result: SolveResult, times: np.ndarray, mb
     for j, name in enumerate(("shoulder", "elbow", "wrist")):
         for a, ax in enumerate("xyz"):
             cols[f"{name}_{ax}"] = centres[:, j, a]
-    return pd.DataFrame(cols)
+    return cols
 
 
 def heldout_residual_rms(result: SolveResult, mbar: np.ndarray, residuals: np.ndarray) -> float:

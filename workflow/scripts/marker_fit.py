@@ -1,7 +1,7 @@
 """Rule marker_fit: the full-rate marker fit (paper 3.2.1) and the epsilon it implies."""
 
 from armocap.experiments import load_trial_data, marker_fit_step
-from armocap.files import write_json_atomic, write_tsv_atomic
+from armocap.files import write_columns_atomic, write_json_atomic
 from armocap.logs import step_log
 from armocap.solve import OCPSettings, SolverSettings, summary_line
 
@@ -18,5 +18,5 @@ with step_log(sm.log[0], f"marker_fit {sm.params.trial}") as log:
     log.info(summary_line(result))
     log.info("epsilon = %.6g m^2 (marker fit residual sum x (1 + %.3g); the paper had %.4g m^2)",
              stats["epsilon"], stats["epsilon_slack"], stats["paper_epsilon"])
-    write_tsv_atomic(sm.output.trajectory, table)
+    write_columns_atomic(sm.output.trajectory, table)
     write_json_atomic(sm.output.stats, stats)

@@ -1,7 +1,7 @@
 """Rule solve: one DMOCC solve of the objective x initial guess x rate grid."""
 
 from armocap.experiments import load_trial_data, read_marker_fit, solve_step
-from armocap.files import write_json_atomic, write_tsv_atomic
+from armocap.files import write_columns_atomic, write_json_atomic
 from armocap.logs import step_log
 from armocap.solve import OCPSettings, SolverSettings, summary_line
 
@@ -22,5 +22,5 @@ with step_log(sm.log[0], f"solve {sm.params.trial} {w.objective}/{w.init}/n{w.ra
         trial=sm.params.trial,
     )
     log.info(summary_line(result))
-    write_tsv_atomic(sm.output.trajectory, table)
+    write_columns_atomic(sm.output.trajectory, table)
     write_json_atomic(sm.output.stats, stats)
