@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import pandas as pd
 import pytest
 
-from workflow_util import edit_config, scratch_project, snakemake
+from workflow_util import edit_config, scratch_project, snakemake, snakemake_env
 
 pytestmark = pytest.mark.slow
 
@@ -45,6 +50,9 @@ def test_grid_metrics_and_report(project) -> None:
         assert stats["included_nodes"] == [0, 12, 24, 36, 48]
         traj = pd.read_csv(res / "solves" / objective / "linear" / "n12" / "trajectory.tsv", sep="\t")
         assert len(traj) == 50 and traj["tau0"].isna().tolist() == [False] * 49 + [True]
+    timings = pd.read_csv(res / "metrics" / "timings.tsv", sep="\t")
+    assert len(timings) == len(errors) and not {"solve_s", "build_s"} & set(errors.columns)
+    assert (timings.loc[timings["objective"] != "ik_spline", ["build_s", "solve_s"]] > 0).all().all()
     findings = pd.read_csv(res / "findings.tsv", sep="\t")
     assert set(findings["verdict"]) <= {"agree", "disagree", "partly", "no verdict"} and len(findings) >= 8
     for name in ("fig3_residuals", "fig5_errors_linear", "fig7_shoulder_torques", "joint_centre_errors"):
@@ -58,6 +66,58 @@ def test_second_run_does_nothing(project) -> None:
     again = snakemake(project, "-j2")
     assert again.returncode == 0
     assert "Nothing to be done" in again.stdout + again.stderr
+
+
+def reproducible_outputs(project) -> dict[str, bytes]:
+    """The files that the same config and data must give byte for byte: the grid table, the
+    per-node errors and every trajectory (stats.json and timings.tsv hold wall-clock times)."""
+    res = project / "results" / "steering"
+    files = [res / "metrics" / "errors.tsv", res / "metrics" / "error_evolution.tsv",
+             res / "marker_fit" / "trajectory.tsv", res / "baseline" / "ik_spline.tsv",
+             *sorted((res / "solves").rglob("trajectory.tsv"))]
+    assert len(files) == 4 + 2 * 2 * len(RATES)
+    return {str(p.relative_to(project)): p.read_bytes() for p in files}
+
+
+def test_a_second_run_from_clean_gives_the_same_bytes(project, tmp_path) -> None:
+    # one job at a time instead of two: neither the order nor the concurrency may change a number
+    other = scratch_project(tmp_path / "again")
+    edit_config(other, reduce)
+    run = snakemake(other, "-j1")
+    assert run.returncode == 0, (run.stdout + run.stderr)[-3000:]
+    ours, theirs = reproducible_outputs(project), reproducible_outputs(other)
+    assert [k for k in ours if ours[k] != theirs[k]] == []
+
+
+def test_killed_mid_grid_the_rerun_completes_with_an_uninterrupted_runs_results(project, tmp_path) -> None:
+    other = scratch_project(tmp_path / "killed")
+    edit_config(other, reduce)
+    solves = other / "results" / "steering" / "solves"
+    proc = subprocess.Popen([sys.executable, "-m", "snakemake", "-j2"], cwd=other, env=snakemake_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 600
+    while len(list(solves.rglob("stats.json"))) < 3:
+        assert proc.poll() is None, "the pipeline ended before it could be interrupted"
+        assert time.monotonic() < deadline, "no solve finished within 10 minutes"
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGKILL)  # Snakemake and its running jobs, without any clean-up
+    proc.wait()
+    done = sorted(solves.rglob("stats.json"))
+    assert 3 <= len(done) < 2 * 2 * len(RATES), "the kill did not land in the middle of the grid"
+    for stats in done:  # whatever has its final name is complete (written to a temporary, then renamed)
+        assert json.loads(stats.read_text())["status"] in ("success", "failed")
+        traj = pd.read_csv(stats.parent / "trajectory.tsv", sep="\t")
+        assert len(traj) == 50
+    # a killed Snakemake leaves its lock (it cannot tell a dead owner from a live one): the rerun
+    # says so, `--unlock` removes it, and the jobs that were running are rerun as incomplete
+    locked = snakemake(other, "-j2")
+    assert locked.returncode != 0 and "--unlock" in locked.stderr
+    assert snakemake(other, "--unlock").returncode == 0
+    rerun = snakemake(other, "-j2")
+    assert rerun.returncode == 0, (rerun.stdout + rerun.stderr)[-3000:]
+    ours, theirs = reproducible_outputs(project), reproducible_outputs(other)
+    assert [k for k in ours if ours[k] != theirs[k]] == []
+    assert (other / "results" / "report.html").stat().st_size > 100_000
 
 
 def test_changing_one_axis_reruns_only_what_depends_on_it(project) -> None:

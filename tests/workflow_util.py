@@ -34,9 +34,14 @@ def edit_config(project: Path, edit) -> None:
     path.write_text(yaml.safe_dump(config, sort_keys=False))
 
 
+def snakemake_env() -> dict[str, str]:
+    """The environment of a pipeline run: numerical libraries pinned to one thread."""
+    return {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def snakemake(project: Path, *args: str, timeout: float = 900) -> subprocess.CompletedProcess:
     """Run Snakemake (this interpreter's) in ``project``; returns the completed process."""
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    env = snakemake_env()
     return subprocess.run(
         [sys.executable, "-m", "snakemake", *args],
         cwd=project,

@@ -143,7 +143,8 @@ def grid_metrics(
         row: dict[str, Any] = {
             "trial": trial, "objective": objective, "init": init, "rate_n": n, "rate_hz": 1.0 / (n * h),
             "status": stats.get("status", "missing"), "iterations": stats.get("iterations", np.nan),
-            "solve_s": stats.get("solve_s", np.nan), "error_mean": np.nan, "error_std": np.nan,
+            "build_s": stats.get("build_s", np.nan), "solve_s": stats.get("solve_s", np.nan),
+            "error_mean": np.nan, "error_std": np.nan,
             "heldout_residual_rms": np.nan,
         }
         if truth is not None:
@@ -168,10 +169,25 @@ def grid_metrics(
     base_ref = baseline[baseline["rate_n"] == 1].reset_index(drop=True) if (baseline["rate_n"] == 1).any() else None
     for n in rates:
         traj = baseline[baseline["rate_n"] == n].reset_index(drop=True)
-        add(BASELINE, "none", n, traj, base_ref, {"status": "success", "iterations": 0, "solve_s": 0.0})
+        add(BASELINE, "none", n, traj, base_ref, {"status": "success", "iterations": 0, "build_s": 0.0, "solve_s": 0.0})
     errors = pd.DataFrame(rows)
     errors["k_max"] = k_max
     return errors, pd.DataFrame(evo)
+
+
+TIMING_COLUMNS: tuple[str, ...] = ("build_s", "solve_s")
+"""Wall-clock columns: they differ from run to run, so they live in ``timings.tsv``, not ``errors.tsv``."""
+
+
+def split_timings(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(``errors.tsv``, ``timings.tsv``) from :func:`grid_metrics`' table.
+
+    ``errors.tsv`` keeps everything that the same config and data reproduce byte for byte;
+    ``timings.tsv`` has per solve ``trial``, ``objective``, ``init``, ``rate_n``, ``rate_hz``,
+    ``status``, ``iterations``, ``build_s`` and ``solve_s`` (s).
+    """
+    keys = ["trial", "objective", "init", "rate_n", "rate_hz", "status", "iterations"]
+    return table.drop(columns=list(TIMING_COLUMNS)), table[keys + list(TIMING_COLUMNS)].copy()
 
 
 def load_solves(paths: Iterable[tuple[str, str, int, str, str]]) -> dict[tuple[str, str, int], tuple[pd.DataFrame, dict]]:

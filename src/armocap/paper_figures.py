@@ -594,8 +594,8 @@ def plot_solver_effort(
     Parameters
     ----------
     errors
-        The ``errors.tsv`` table; uses ``objective``, ``init``, ``rate_n``, ``rate_hz`` (Hz),
-        ``status``, ``iterations`` and ``solve_s`` (s).
+        The ``timings.tsv`` table (or any with its columns); uses ``objective``, ``init``,
+        ``rate_n``, ``rate_hz`` (Hz), ``status``, ``iterations`` and ``solve_s`` (s).
     trial
         Trial to draw; may be omitted when the table holds one trial.
     objectives
@@ -610,8 +610,8 @@ def plot_solver_effort(
         failed solves are an 'x' at their value (or at the axis bottom when it is missing).
     """
     _require_columns(errors, ["objective", "init", "rate_n", "rate_hz", "status", "iterations", "solve_s"],
-                     "errors table")
-    table = _one_trial(errors, trial, "errors table")
+                     "timings table")
+    table = _one_trial(errors, trial, "timings table")
     apply_style()
     fig, (ax_it, ax_s) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True, layout="constrained")
     init_style = {"linear": ("-", True), "constant": ("--", False)}

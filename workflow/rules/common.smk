@@ -6,6 +6,7 @@ from snakemake.exceptions import WorkflowError
 
 from armocap.config import merged_cleaning, validate_config
 from armocap.errors import ConfigError
+from armocap.figure_plan import GRID_FIGURES, TRAJECTORY_FIGURES, trajectory_figure_keys
 from armocap.provenance import code_hash
 
 try:
@@ -70,6 +71,7 @@ def all_targets():
 
 
 GRID = config["grid"]
+TRAJECTORY_FIGURE_KEYS = set(trajectory_figure_keys(GRID["objectives"], GRID["inits"], GRID["rates"]))
 CAPTIONS = {
     "fig3_residuals": ("fig3.rst", "Fig. 3 marker residuals"),
     "fig4_errors_constant": ("fig4.rst", "Fig. 4 error vs rate (constant guess)"),
@@ -80,6 +82,14 @@ CAPTIONS = {
     "fig9_wrist_torques": ("fig9.rst", "Fig. 9 wrist torques"),
     "solver_effort": ("solver_effort.rst", "iterations and solve time"),
 }
+
+
+def solve_priority(wildcards):
+    """Scheduling order of the grid (never its results): first the solves the trajectory figures
+    read, so that those are drawn while the grid runs; then the low rates, the longest solves,
+    before the short high-rate ones, so that no core idles at the end of the grid."""
+    key = (wildcards.objective, wildcards.init, int(wildcards.rate))
+    return int(wildcards.rate) + (100 if key in TRAJECTORY_FIGURE_KEYS else 0)
 
 
 def solve_dir(trial, objective, init, rate):
@@ -109,15 +119,26 @@ def figure_inputs(wildcards):
     return {
         "errors": f"results/{t}/metrics/errors.tsv",
         "evolution": f"results/{t}/metrics/error_evolution.tsv",
-        "marker_fit": f"results/{t}/marker_fit/trajectory.tsv",
+        "timings": f"results/{t}/metrics/timings.tsv",
         "marker_fit_stats": f"results/{t}/marker_fit/stats.json",
         "trajectories": [f"{solve_dir(t, *k)}/trajectory.tsv" for k in grid_keys()],
     }
 
 
-def figure_outputs():
+def trajectory_figure_inputs(wildcards):
+    """Only the solves that Fig. 3 and Figs. 7-9 show, so that they are drawn during the grid."""
+    t = wildcards.trial
+    keys = trajectory_figure_keys(GRID["objectives"], GRID["inits"], GRID["rates"])
+    return {
+        "marker_fit": f"results/{t}/marker_fit/trajectory.tsv",
+        "trajectories": [f"{solve_dir(t, *k)}/trajectory.tsv" for k in keys],
+    }
+
+
+def figure_outputs(names):
     out = {}
-    for name, (caption, label) in CAPTIONS.items():
+    for name in names:
+        caption, label = CAPTIONS[name]
         out[name] = report(
             f"results/{{trial}}/figures/{name}.png",
             caption=f"../../report/{caption}",
@@ -126,6 +147,11 @@ def figure_outputs():
             labels={"trial": "{trial}", "figure": label},
         )
         out[f"{name}_svg"] = f"results/{{trial}}/figures/{name}.svg"
+    return out
+
+
+def grid_figure_outputs():
+    out = figure_outputs(GRID_FIGURES)
     out["findings"] = report(
         "results/{trial}/findings.tsv",
         caption="../../report/findings.rst",

@@ -50,6 +50,7 @@ rule solve:
         ocp=config["ocp"],
         solver=config["solver"],
         code=code_hash("experiments"),
+    priority: solve_priority
     threads: 1
     resources:
         mem_mb=2000,

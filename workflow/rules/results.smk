@@ -26,7 +26,7 @@ rule ik_spline:
 
 
 rule metrics:
-    """errors.tsv (one row per solve and baseline rate) and error_evolution.tsv (per node)."""
+    """errors.tsv (one row per solve and baseline rate), error_evolution.tsv (per node), timings.tsv."""
     input:
         unpack(metrics_inputs),
     output:
@@ -38,6 +38,7 @@ rule metrics:
             labels={"trial": "{trial}", "item": "errors.tsv (grid table)"},
         ),
         evolution="results/{trial}/metrics/error_evolution.tsv",
+        timings="results/{trial}/metrics/timings.tsv",
     log:
         "results/{trial}/logs/metrics.log",
     benchmark:
@@ -54,12 +55,35 @@ rule metrics:
         "../scripts/metrics.py"
 
 
+rule trajectory_figures:
+    """Fig. 3 (marker residuals, 100 Hz) and Figs. 7-9 (joint torques, 100 Hz and the low rate)."""
+    input:
+        unpack(trajectory_figure_inputs),
+    output:
+        **figure_outputs(TRAJECTORY_FIGURES),
+    log:
+        "results/{trial}/logs/trajectory_figures.log",
+    benchmark:
+        "results/{trial}/benchmarks/trajectory_figures.tsv"
+    params:
+        trial="{trial}",
+        rates=config["grid"]["rates"],
+        code=code_hash("figure_set"),
+    priority: 200  # as soon as its few solves are done, beside the rest of the grid
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/trajectory_figures.py"
+
+
 rule figures:
-    """The paper's figures (3-9), solver effort, joint-centre truth error, findings, smoothness."""
+    """Figs. 4-6 (errors against rate, per node), solver effort, the findings, torque smoothness."""
     input:
         unpack(figure_inputs),
     output:
-        **figure_outputs(),
+        **grid_figure_outputs(),
     log:
         "results/{trial}/logs/figures.log",
     benchmark:

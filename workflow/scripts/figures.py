@@ -1,6 +1,7 @@
-"""Rule figures: the paper's figures, the findings table and the torque smoothness table."""
+"""Rule figures: Figs. 4-6, the solver effort, the findings table and the torque smoothness table."""
 
-from armocap.figure_set import FIGURES, make_figures, solve_keys
+from armocap.figure_plan import GRID_FIGURES, solve_keys
+from armocap.figure_set import make_figures
 from armocap.logs import step_log
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
@@ -10,11 +11,11 @@ with step_log(sm.log[0], f"figures {sm.params.trial}") as log:
         trial=sm.params.trial,
         errors_path=sm.input.errors,
         evolution_path=sm.input.evolution,
-        marker_fit_path=sm.input.marker_fit,
+        timings_path=sm.input.timings,
         marker_fit_stats_path=sm.input.marker_fit_stats,
         trajectories=solve_keys(sm.input.trajectories),
         rates=sm.params.rates,
-        out={name: (sm.output[name], sm.output[f"{name}_svg"]) for name in FIGURES},
+        out={name: (sm.output[name], sm.output[f"{name}_svg"]) for name in GRID_FIGURES},
         findings_path=sm.output.findings,
         smoothness_path=sm.output.smoothness,
     )

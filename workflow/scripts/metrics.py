@@ -5,7 +5,7 @@ import pandas as pd
 from armocap import MODEL_MARKERS
 from armocap.files import write_tsv_atomic
 from armocap.logs import step_log
-from armocap.metrics import grid_metrics, load_solves, read_truth
+from armocap.metrics import grid_metrics, load_solves, read_truth, split_timings
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 grid = sm.params.grid
@@ -21,5 +21,7 @@ with step_log(sm.log[0], f"metrics {sm.params.trial}") as log:
     failed = errors[errors["status"] != "success"]
     log.info("%d solves, %d failed: %s", len(errors), len(failed),
              ", ".join(f"{r.objective}/{r.init}/n{r.rate_n}" for r in failed.itertuples()) or "none")
+    errors, timings = split_timings(errors)
     write_tsv_atomic(sm.output.errors, errors)
+    write_tsv_atomic(sm.output.timings, timings)
     write_tsv_atomic(sm.output.evolution, evolution)

@@ -1,0 +1,16 @@
+"""Rule trajectory_figures: Fig. 3 and Figs. 7-9, from the marker fit and a few solves."""
+
+from armocap.figure_plan import TRAJECTORY_FIGURES, solve_keys
+from armocap.figure_set import make_trajectory_figures
+from armocap.logs import step_log
+
+sm = snakemake  # noqa: F821 (injected by Snakemake)
+
+with step_log(sm.log[0], f"trajectory figures {sm.params.trial}") as log:
+    make_trajectory_figures(
+        marker_fit_path=sm.input.marker_fit,
+        trajectories=solve_keys(sm.input.trajectories),
+        rates=sm.params.rates,
+        out={name: (sm.output[name], sm.output[f"{name}_svg"]) for name in TRAJECTORY_FIGURES},
+    )
+    log.info("drew %s", ", ".join(TRAJECTORY_FIGURES))
