@@ -138,6 +138,27 @@ def test_iteration_budget_is_a_failed_solve(trial) -> None:
     assert r.status == "failed" and "Maximum_Iterations" in r.return_status
 
 
+def test_a_solver_exception_is_a_failed_solve_not_a_crash(trial, monkeypatch) -> None:
+    from armocap.solve import stats_dict, trajectory_table
+
+    fit = solve(trial, "marker_fit")  # before the solver breaks
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("Error in Function::call for 'dmocc' [IpoptInterface]:\n  simulated crash")
+
+    monkeypatch.setattr(ca, "nlpsol", broken)
+    r = solve(trial, "feasible", epsilon=2.0 * fit.marker_residual_sum)
+    assert r.status == "failed" and r.return_status.startswith("exception:")
+    assert "simulated crash" in r.return_status and r.iterations == -1 and np.isnan(r.objective)
+    mbar = trial["noisy"]
+    res = marker_residual_norms(trial["mech"], r.q, mbar)
+    stats = stats_dict(r, mbar, res)  # the failure is still written out as data
+    assert stats["status"] == "failed" and r.max_g_violation < 1e-8  # the guess: admissible poses,
+    assert stats["max_constraint_violation"] == pytest.approx(r.max_del_residual)  # zero torques
+    assert r.max_del_residual > 1e-3  # violate eq. 2, and the record says so
+    assert len(trajectory_table(trial["mech"], r, np.arange(N + 1) * H, mbar)["t"]) == N + 1
+
+
 def test_odd_even_torque_mode_is_invisible_to_eq2(trial, n1_solutions) -> None:
     """Adding (-1)^k c to tau_k changes only the start condition (eq. 3), not eq. 2 at k >= 1."""
     r = n1_solutions["min_torque"]

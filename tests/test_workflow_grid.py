@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -117,6 +118,41 @@ def test_killed_mid_grid_the_rerun_completes_with_an_uninterrupted_runs_results(
     assert rerun.returncode == 0, (rerun.stdout + rerun.stderr)[-3000:]
     ours, theirs = reproducible_outputs(project), reproducible_outputs(other)
     assert [k for k in ours if ours[k] != theirs[k]] == []
+    assert (other / "results" / "report.html").stat().st_size > 100_000
+
+
+def test_failed_solves_leave_every_other_target_intact_and_show_in_the_results(project, tmp_path) -> None:
+    keys = [(o, "linear", n) for o in ("feasible", "min_torque_change") for n in (1, 12)]
+    solves = project / "results" / "steering" / "solves"
+    iterations = {k: json.loads((solves / k[0] / k[1] / f"n{k[2]}" / "stats.json").read_text())["iterations"]
+                  for k in keys}
+    fit = json.loads((project / "results" / "steering" / "marker_fit" / "stats.json").read_text())["iterations"]
+    # the marker fit (which gives epsilon) and the quickest solves converge, the others hit the budget
+    budget = max(min(iterations.values()), fit)
+    assert max(iterations.values()) > budget, iterations
+
+    def tight(config: dict) -> None:
+        reduce(config)
+        config["grid"] = {"objectives": ["feasible", "min_torque_change"], "inits": ["linear"], "rates": [1, 12]}
+        config["solver"]["max_iter"] = budget
+
+    other = scratch_project(tmp_path / "budget")
+    edit_config(other, tight)
+    run = snakemake(other, "-j2")
+    assert run.returncode == 0, (run.stdout + run.stderr)[-3000:]  # failed solves are data
+    errors = pd.read_csv(other / "results" / "steering" / "metrics" / "errors.tsv", sep="\t")
+    grid = errors[errors["objective"] != "ik_spline"].set_index(["objective", "init", "rate_n"])
+    for key, its in iterations.items():
+        row = grid.loc[key]
+        if its <= budget:
+            assert row["status"] == "success", row["return_status"]
+            rel = f"results/steering/solves/{key[0]}/{key[1]}/n{key[2]}/trajectory.tsv"
+            assert (other / rel).read_bytes() == (project / rel).read_bytes()  # untouched by the failures
+        else:
+            assert row["status"] == "failed" and "Maximum_Iterations_Exceeded" in row["return_status"]
+            assert row["iterations"] == budget and np.isnan(row["error_mean"])
+    for name in ("fig5_errors_linear", "fig7_shoulder_torques", "solver_effort"):
+        assert (other / "results" / "steering" / "figures" / f"{name}.png").stat().st_size > 10_000
     assert (other / "results" / "report.html").stat().st_size > 100_000
 
 
