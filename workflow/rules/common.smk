@@ -15,6 +15,8 @@ except ConfigError as exc:
     raise WorkflowError(f"invalid configuration: {exc}") from None
 
 TRIALS = sorted(config["trials"])
+# The one software environment of every rule, for --sdm conda (the default install is pip).
+ARMOCAP_ENV = "../envs/armocap.yaml"
 SYNTHETIC_FILES = {"data/raw/steering_quarter_turn.csv"}  # rule synthetic_trial can make these
 
 

@@ -16,6 +16,8 @@ rule synthetic_trial:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/synthetic_trial.py"
 
@@ -46,6 +48,8 @@ rule clean:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/clean.py"
 
@@ -83,5 +87,7 @@ rule sta_stats:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/sta_stats.py"

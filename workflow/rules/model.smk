@@ -19,6 +19,8 @@ rule personalise:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/personalise.py"
 
@@ -41,6 +43,8 @@ rule ik:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/ik.py"
 
@@ -114,5 +118,7 @@ rule verify_mechanics:
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/verify_mechanics.py"

@@ -23,6 +23,8 @@ rule marker_fit:
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/marker_fit.py"
 
@@ -55,5 +57,7 @@ rule solve:
     resources:
         mem_mb=2000,
         runtime=lambda wildcards: max(2, int(config["solver"]["max_wall_time"] / 60) + 2),
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/solve.py"

@@ -20,5 +20,7 @@ rule report:
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/report.py"

@@ -21,6 +21,8 @@ rule ik_spline:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/ik_spline.py"
 
@@ -51,6 +53,8 @@ rule metrics:
     resources:
         mem_mb=2000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/metrics.py"
 
@@ -74,6 +78,8 @@ rule trajectory_figures:
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/trajectory_figures.py"
 
@@ -96,6 +102,8 @@ rule figures:
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/figures.py"
 
@@ -124,6 +132,8 @@ rule truth_figure:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/truth_figure.py"
 
@@ -149,5 +159,7 @@ rule summary:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        ARMOCAP_ENV
     script:
         "../scripts/summary.py"
