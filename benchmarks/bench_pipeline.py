@@ -69,19 +69,27 @@ def main() -> None:
     args = ap.parse_args()
     print(f"machine: {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}")
     full, noop, parts = [], [], defaultdict(list)
+    idle = []
     for i in range(args.runs):
+        load_before = os.getloadavg()[0]
         with tempfile.TemporaryDirectory() as tmp:
             project = scratch(Path(tmp))
             full.append(run(project, args.cores))
             noop.append(run(project, args.cores))
-            for k, v in breakdown(project).items():
+            split = breakdown(project)
+            for k, v in split.items():
                 parts[k].append(v)
-        print(f"run {i + 1}: whole pipeline {full[-1]:.1f} s, no-op rerun {noop[-1]:.1f} s", flush=True)
+            jobs = sum(v for k, v in split.items() if ":" not in k)
+            idle.append(args.cores * full[-1] - jobs)
+        print(f"run {i + 1}: whole pipeline {full[-1]:.1f} s, no-op rerun {noop[-1]:.1f} s "
+              f"(load average before: {load_before:.2f})", flush=True)
     print(f"\nmedian over {args.runs} runs: whole pipeline {statistics.median(full):.1f} s "
           f"(target < 90 s), no-op rerun {statistics.median(noop):.1f} s (target < 5 s)")
     print("\njob wall time summed per rule (s, median over runs; 2 jobs run at once):")
     for k in sorted(parts, key=lambda k: -statistics.median(parts[k])):
         print(f"  {k:34s} {statistics.median(parts[k]):8.1f}")
+    print(f"  {'cores x wall - all jobs':34s} {statistics.median(idle):8.1f}"
+          "   (Snakemake's own work: DAG, scheduling, metadata; and cores left idle)")
 
 
 if __name__ == "__main__":
