@@ -420,9 +420,9 @@ def test_truncated_and_invalid_c3d(tmp_path):
         (tmp_path / "cut.c3d").write_bytes(raw[: data_start + 700])
         expect_error(tmp_path / "cut.c3d", "POINT:FRAMES", match="truncated")
         (tmp_path / "cut2.c3d").write_bytes(raw[:600])
-        expect_error(tmp_path / "cut2.c3d", "C3D", match="ezc3d could not read")
+        expect_error(tmp_path / "cut2.c3d", "C3D header", match="truncated")
     (tmp_path / "text.c3d").write_text("not a c3d file\n" * 50)
-    expect_error(tmp_path / "text.c3d", "C3D")
+    expect_error(tmp_path / "text.c3d", "C3D header", match="not a C3D file")
 
 
 def test_unknown_label_names_closest_match(tmp_path):
@@ -435,3 +435,102 @@ def test_unknown_label_names_closest_match(tmp_path):
     assert "field 'wr_thumb'" in text and "closest match: 'wr_th'" in text
     assert "a.trc" in text and "trial 's02'" in text and "el_tip" in text
     assert recording.positions("hand").shape == (N_FRAMES, 1, 3)
+
+
+# ---------------------------------------------------------------------------------------------
+# Damage found by the property-based test (tests/test_input_fuzz.py), each fixed at its root
+# ---------------------------------------------------------------------------------------------
+
+
+def c3d_record(raw: bytes, group: str, name: str) -> int:
+    """Byte offset of the record GROUP:NAME (its name-length byte) in an ezc3d-written C3D."""
+    start = (raw[0] - 1) * 512 + 4
+    position, groups = start, {}
+    while True:
+        n_chars, record_id = struct.unpack_from("<bb", raw, position)
+        label = raw[position + 2: position + 2 + abs(n_chars)].decode()
+        if record_id < 0:
+            groups[-record_id] = label
+        elif groups.get(record_id) == group and label == name:
+            return position
+        link = struct.unpack_from("<h", raw, position + 2 + abs(n_chars))[0]
+        position = position + 2 + abs(n_chars) + link
+
+
+@pytest.fixture
+def analog_c3d(tmp_path) -> bytes:
+    t, positions = trajectory()
+    analog = np.column_stack([np.sin(np.arange(N_FRAMES * 10) / 7.0)] * 2)
+    write_c3d(tmp_path / "analog.c3d", t, positions, rate=RATE, analog=analog, analog_rate=1000.0)
+    return (tmp_path / "analog.c3d").read_bytes()
+
+
+def test_c3d_damaged_parameter_section_is_refused_before_ezc3d(tmp_path, analog_c3d):
+    """ezc3d 1.7 crashes the interpreter (segmentation fault) on the first two, silently returns
+    wrong data for a data block that starts inside the parameters and for a wrong ANALOG:USED,
+    and refuses the rest with an OSError that names no field."""
+    def damaged(name: str, offset: int, value: int) -> Path:
+        raw = bytearray(analog_c3d)
+        raw[offset] = value
+        (tmp_path / name).write_bytes(bytes(raw))
+        return tmp_path / name
+
+    scale = c3d_record(analog_c3d, "ANALOG", "SCALE")
+    # the channel scales renamed (SCALE -> SxALE) or moved to another group: no scale per channel
+    expect_error(damaged("renamed.c3d", scale + 3, ord("x")), "ANALOG:SCALE", match="2 analog")
+    expect_error(damaged("moved.c3d", scale + 1, 87), "ANALOG:SCALE", match="0 values")
+    # a parameter's type byte and its link to the next record
+    kind = scale + 2 + 5 + 2
+    expect_error(damaged("type.c3d", kind, 9), "ANALOG:SCALE", match="type 9")
+    expect_error(damaged("link.c3d", scale + 2 + 5 + 1, 0x7F), "ANALOG:SCALE",
+                 match="outside")
+    expect_error(damaged("processor.c3d", (analog_c3d[0] - 1) * 512 + 3, 86), "C3D parameters",
+                 match="MIPS")
+    expect_error(damaged("data_start.c3d", 16, analog_c3d[0]), "C3D header",
+                 match="not after the parameter section")
+    expect_error(damaged("key.c3d", 1, 0x51), "C3D header", match="not a C3D file")
+    used = c3d_record(analog_c3d, "ANALOG", "USED")
+    expect_error(damaged("used.c3d", used + 2 + 4 + 2 + 2, 3), "ANALOG:USED",
+                 match="not a multiple")
+
+
+def test_c3d_non_finite_and_huge_coordinates(tmp_path):
+    t, positions = trajectory()
+    positions["wr_th"][7] = [0.3, 1e9, 0.2]  # a damaged sample, 1e6 km away
+    write_c3d(tmp_path / "huge.c3d", t, positions, rate=RATE)
+    expect_error(tmp_path / "huge.c3d", "wr_th", match="frame 7")
+    raw = bytearray((tmp_path / "huge.c3d").read_bytes())
+    data_start = (struct.unpack_from("<H", raw, 16)[0] - 1) * 512
+    # frame 0, point 3 (el_tip), X: float32 inf; its residual word stays 0 (valid)
+    struct.pack_into("<f", raw, data_start + 4 * (4 * 2), np.inf)
+    (tmp_path / "inf.c3d").write_bytes(bytes(raw))
+    expect_error(tmp_path / "inf.c3d", "el_tip", match="non-finite coordinate at frame 0")
+
+
+def test_huge_numbers_and_python_only_number_spellings_are_refused(tmp_path, csv_lines,
+                                                                  trc_lines):
+    lines = list(csv_lines)
+    lines[9] = set_cell(lines[9], 2 + 3 * 4, "1e300")  # wr_pi X, line 10
+    expect_error(save(tmp_path / "huge.csv", lines), "wr_pi", match="line 10")
+    lines = list(csv_lines)
+    lines[30] = set_cell(lines[30], 1, "1e300")
+    expect_error(save(tmp_path / "time.csv", lines), "Time (Seconds)", match="line 31")
+    # Python's float() reads '1_000' and full-width digits; no export writes them
+    for text in ("1_000", "\uff11\uff12"):
+        lines = list(csv_lines)
+        lines[12] = set_cell(lines[12], 2 + 3 * 5 + 2, text)
+        expect_error(save(tmp_path / "spelling.csv", lines), "hand", match="is not a number")
+
+
+@pytest.mark.parametrize("count", ["1e400", "59.5", "-3", "many"])
+def test_trc_counts_must_be_whole_numbers(tmp_path, trc_lines, count):
+    trc_lines[2] = set_cell(trc_lines[2], 2, count, "\t")
+    expect_error(save(tmp_path / "count.trc", trc_lines), "NumFrames", match="whole number")
+
+
+@pytest.mark.parametrize("version", ["1.1", "1.3", "2.0", ""])
+def test_motive_header_of_another_format_version(tmp_path, csv_lines, version):
+    csv_lines[0] = set_cell(csv_lines[0], 1, version)
+    error = expect_error(save(tmp_path / "version.csv", csv_lines), "Format Version",
+                         match=f"Format Version '{version}'")
+    assert "1.2x" in str(error)

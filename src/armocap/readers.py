@@ -23,6 +23,7 @@ import csv
 import difflib
 import io
 import os
+import re
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,11 +46,26 @@ LENGTH_UNITS: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
 RATE_TOLERANCE = 0.01
 """Largest relative disagreement allowed between the header frame rate and the time column."""
 
+MOTIVE_FORMAT_VERSION = re.compile(r"1\.2[0-9]*")
+"""The 'Format Version' values whose layout this reader implements (the 1.2x family, e.g. 1.21
+.. 1.25); a file of another version is refused rather than read by guesswork."""
+
+MAX_ABS_COORDINATE_M = 1e6
+"""Largest coordinate magnitude (m) read as a position; larger values are damaged cells. It is
+far beyond any capture volume, even in millimetres declared as metres (which personalisation
+refuses as implausible segment lengths)."""
+
+MAX_ABS_TIME_S = 1e9
+"""Largest time stamp magnitude (s, about 32 years) read as a time."""
+
+_NUMBER_CHARS = frozenset("0123456789.+-eE") | frozenset("naifty") | frozenset("NAIFTY")
+"""Characters a number cell may hold (digits, sign, point, exponent, 'nan', 'inf(inity)')."""
+
 _UNIT_NAMES = {"millimeters": "mm", "centimeters": "cm", "meters": "m", "millimetres": "mm",
                "centimetres": "cm", "metres": "m", "mm": "mm", "cm": "cm", "m": "m"}
 _C3D_ERRORS = (RuntimeError, OSError, ValueError, IndexError, TypeError, MemoryError)
 _PARSE_ERRORS = (ValueError, IndexError, KeyError, TypeError, OSError, UnicodeError,
-                 csv.Error)
+                 ArithmeticError, MemoryError, csv.Error)
 
 
 # --------------------------------------------------------------------------------------------
@@ -303,6 +319,28 @@ def _tidy(times: np.ndarray, labels: Sequence[str], xyz_m: np.ndarray) -> pd.Dat
     )
 
 
+def _check_magnitude(xyz_m: np.ndarray, labels: Sequence[str], where: Sequence[str]) -> None:
+    """Refuse coordinates beyond :data:`MAX_ABS_COORDINATE_M` (damaged cells, not positions).
+
+    Parameters
+    ----------
+    xyz_m
+        Shape (n_frames, n_labels, 3), m, NaN in gaps.
+    labels
+        n_labels marker labels (the error's field).
+    where
+        n_frames descriptions of each frame for messages (e.g. ``"line 12"``, ``"frame 3"``).
+    """
+    with np.errstate(invalid="ignore"):
+        huge = np.abs(xyz_m) > MAX_ABS_COORDINATE_M
+    if huge.any():
+        frame, label, axis = np.argwhere(huge)[0]
+        raise DataError(f"coordinate {xyz_m[frame, label, axis]:g} m of marker "
+                        f"'{labels[label]}' {'XYZ'[axis]} at {where[frame]} is beyond "
+                        f"+-{MAX_ABS_COORDINATE_M:g} m: not a position in a capture volume "
+                        f"(a damaged cell?)", field=labels[label])
+
+
 def _parse_rate(value: str | float | None, field: str) -> float:
     """Parse a frame rate in Hz; raise DataError unless it is a finite positive number."""
     try:
@@ -405,6 +443,19 @@ def _to_numbers(cells: np.ndarray, names: Sequence[str], fields: Sequence[str],
     """
     stripped = np.char.strip(cells.astype(str))
     empty = stripped == ""
+
+    def not_a_number(row: int, col: int) -> DataError:
+        return DataError(f"'{stripped[row, col]}' in column '{names[col]}' (column "
+                         f"{columns[col]}) at line {lines[row]} is not a number",
+                         field=fields[col])
+
+    # Python's float() also takes '1_000' and non-ASCII digits: refuse what a number cell of an
+    # export never holds before converting
+    foreign = set("".join(stripped.ravel().tolist())) - _NUMBER_CHARS
+    if foreign:
+        for (row, col), text in np.ndenumerate(stripped):
+            if any(c in foreign for c in text):
+                raise not_a_number(row, col)
     try:
         values = np.where(empty, "nan", stripped).astype(np.float64)
     except ValueError:
@@ -414,11 +465,7 @@ def _to_numbers(cells: np.ndarray, names: Sequence[str], fields: Sequence[str],
             try:
                 float(text)
             except ValueError:
-                raise DataError(
-                    f"'{text}' in column '{names[col]}' (column {columns[col]}) at line "
-                    f"{lines[row]} is not a number",
-                    field=fields[col],
-                ) from None
+                raise not_a_number(row, col) from None
         raise  # unreachable: astype failed, so some cell does not parse
     nan_text = np.isnan(values) & ~empty
     return values, empty, nan_text
@@ -449,6 +496,11 @@ def _frame_and_time(cells: np.ndarray, lines: np.ndarray, frame_field: str, time
         row, col = np.argwhere(bad)[0]
         raise DataError(f"column '{names[col]}' has no valid number at line {lines[row]}",
                         field=names[col])
+    huge = np.abs(values) > MAX_ABS_TIME_S
+    if huge.any():
+        row, col = np.argwhere(huge)[0]
+        raise DataError(f"column '{names[col]}' holds {values[row, col]:g} at line {lines[row]}, "
+                        f"beyond +-{MAX_ABS_TIME_S:g}: a damaged cell", field=names[col])
     return values[:, 0], values[:, 1]
 
 
@@ -713,6 +765,12 @@ def _read_optitrack_csv(path: Path) -> Recording:
     """Read an OptiTrack Motive CSV export (see the module docstring)."""
     rows = _csv_rows(_read_text(path))
     header = _motive_header(rows[0][1])
+    version = header.get("Format Version", "")
+    if not MOTIVE_FORMAT_VERSION.fullmatch(version):
+        raise DataError(
+            f"Format Version '{version}' is not a Motive CSV layout armocap reads (1.2x, e.g. "
+            f"1.21 to 1.25); re-export the take with a current Motive",
+            field="Format Version")
     if "Length Units" not in header:
         raise DataError("the header has no 'Length Units' field; export with Motive 1.10 or "
                         "later, or add e.g. 'Length Units,Millimeters' to the first line",
@@ -740,6 +798,8 @@ def _read_optitrack_csv(path: Path) -> Recording:
     values, empty, nan_text = _to_numbers(cells[:, columns], names, fields, lines,
                                           np.asarray(columns) + 1)
     xyz = _assemble_xyz(values, empty, nan_text, labels, lines, nan_is_gap=False)
+    xyz_m = xyz * LENGTH_UNITS[units]
+    _check_magnitude(xyz_m, labels, [f"line {line}" for line in lines])
     meta: dict[str, Any] = {
         "header": header,
         "software": f"OptiTrack Motive (Format Version {header.get('Format Version', '?')})",
@@ -755,7 +815,7 @@ def _read_optitrack_csv(path: Path) -> Recording:
         **info,
     }
     return Recording(
-        data=_tidy(times, labels, xyz * LENGTH_UNITS[units]),
+        data=_tidy(times, labels, xyz_m),
         rate=rate,
         labels=tuple(labels),
         path=path,
@@ -768,6 +828,17 @@ def _read_optitrack_csv(path: Path) -> Recording:
 # --------------------------------------------------------------------------------------------
 # TRC
 # --------------------------------------------------------------------------------------------
+
+
+def _whole_number(text: str, field: str) -> int:
+    """Parse a header count (e.g. NumFrames); raise DataError unless it is a whole number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not np.isfinite(value) or value < 0 or value != round(value) or value > 2**53:
+        raise DataError(f"{field} must be a whole number, got '{text}'", field=field)
+    return int(value)
 
 
 def _tab_cells(line: str) -> list[str]:
@@ -789,6 +860,8 @@ def _read_trc(path: Path) -> Recording:
                         "marker names, X/Y/Z)", field="PathFileType")
     keys = [c.strip() for c in _tab_cells(lines[1])]
     values = [c.strip() for c in _tab_cells(lines[2])]
+    while keys and not keys[-1]:  # some writers end the key line with a tab
+        keys.pop()
     if "DataRate" not in keys or len(values) < len(keys):
         delimiter = " (the file seems comma-separated; TRC is tab-separated)" if "," in lines[1] \
             else ""
@@ -810,12 +883,9 @@ def _read_trc(path: Path) -> Recording:
     if not labels:
         raise DataError("the TRC file names no markers on line 4", field="NumMarkers")
     _check_unique(labels, field="Frame#")
-    try:
-        declared_markers = int(float(header.get("NumMarkers", len(labels))))
-        declared_frames = int(float(header["NumFrames"])) if header.get("NumFrames") else None
-    except ValueError:
-        raise DataError("NumMarkers and NumFrames must be whole numbers", field="NumMarkers") \
-            from None
+    declared_markers = _whole_number(header.get("NumMarkers") or str(len(labels)), "NumMarkers")
+    declared_frames = _whole_number(header["NumFrames"], "NumFrames") \
+        if header.get("NumFrames") else None
     if declared_markers != len(labels):
         raise DataError(f"the header says NumMarkers {declared_markers} but line 4 names "
                         f"{len(labels)} markers", field="NumMarkers")
@@ -834,6 +904,8 @@ def _read_trc(path: Path) -> Recording:
     values_, empty, nan_text = _to_numbers(cells[:, 2:], names, fields, line_numbers,
                                            columns + 1)
     xyz = _assemble_xyz(values_, empty, nan_text, labels, line_numbers, nan_is_gap=True)
+    xyz_m = xyz * LENGTH_UNITS[units]
+    _check_magnitude(xyz_m, labels, [f"line {line}" for line in line_numbers])
     meta: dict[str, Any] = {
         "header": header,
         "path_file_type": first,
@@ -845,7 +917,7 @@ def _read_trc(path: Path) -> Recording:
         "first_file_frame": int(frames[0]),
     }
     return Recording(
-        data=_tidy(times, labels, xyz * LENGTH_UNITS[units]),
+        data=_tidy(times, labels, xyz_m),
         rate=rate,
         labels=tuple(labels),
         path=path,
@@ -888,25 +960,204 @@ def _c3d_number(c3d: Any, group: str, name: str) -> float | None:
     return float(np.ravel(value)[0])
 
 
-def _c3d_declared_frames(path: Path) -> int | None:
-    """Frames declared by the header of a C3D file (words 4-5), or None if unknown/saturated."""
-    with open(path, "rb") as handle:
-        head = handle.read(512)
-        if len(head) < 12 or head[0] < 2:
-            return None
-        handle.seek((head[0] - 1) * 512 + 3)
-        processor = handle.read(1)
-    order = ">" if processor == bytes([86]) else "<"  # 84 Intel, 85 DEC, 86 MIPS (big-endian)
-    first, last = struct.unpack_from(f"{order}HH", head, 6)
-    if last >= 65535 or last < first:
+_C3D_PROCESSORS = {84: "Intel", 85: "DEC", 86: "MIPS"}
+
+
+@dataclass(frozen=True)
+class _C3DLayout:
+    """What the header and parameter section of a C3D file declare (checked to be consistent)."""
+
+    processor: str
+    n_points: int
+    analog_per_frame: int
+    first_frame: int
+    last_frame: int
+    float_storage: bool
+    data_start: int  # byte offset of the data section
+    declared_frames: int | None  # None when the header's frame range is saturated (> 65535)
+
+
+def _c3d_layout(raw: bytes) -> _C3DLayout:
+    """Check the header and the parameter section of a C3D file before ezc3d reads it.
+
+    ezc3d trusts the file: a damaged parameter section or header can make it crash the process
+    (segmentation fault), hang or allocate without bound. This walks the same structures in
+    Python and refuses anything that does not hold together: every group and parameter record
+    must lie inside the parameter section (which ends where the data section begins), have a
+    known type and at most 7 dimensions, and point to the next record; the header's data block
+    must fit the file.
+
+    Raises
+    ------
+    DataError
+        Field ``C3D header`` or ``C3D parameters`` (or the ``GROUP:NAME`` involved).
+    """
+    size = len(raw)
+    if size < 1024:
+        raise DataError(f"the file has {size} bytes, fewer than a C3D header and one parameter "
+                        f"block (1024); truncated or not a C3D file", field="C3D header")
+    if raw[1] != 0x50:
+        raise DataError(f"byte 2 of the header is {raw[1]}, not the C3D key 80 (0x50); not a C3D "
+                        f"file", field="C3D header")
+    parameter_block = raw[0]
+    if parameter_block < 2 or (parameter_block - 1) * 512 + 4 > size:
+        raise DataError(f"the header puts the parameter section at block {parameter_block}, "
+                        f"outside the file of {size} bytes", field="C3D header")
+    start = (parameter_block - 1) * 512
+    processor = raw[start + 3]
+    if processor not in _C3D_PROCESSORS:
+        raise DataError(f"unknown processor type {processor} in the parameter section (84 Intel, "
+                        f"85 DEC, 86 MIPS); the file is damaged", field="C3D parameters")
+    if processor == 86:
+        raise DataError("big-endian (MIPS) C3D files are not supported by ezc3d; convert the "
+                        "file to Intel format (e.g. with Mokka or the vendor's software)",
+                        field="C3D parameters")
+    n_points, analog_per_frame, first, last = struct.unpack_from("<4H", raw, 2)
+    data_block = struct.unpack_from("<H", raw, 16)[0]
+    sign_byte = raw[13] if processor == 85 else raw[15]  # DEC: sign in the first 16-bit word
+    float_storage = bool(sign_byte & 0x80)
+    if data_block <= parameter_block or (data_block - 1) * 512 > size:
+        raise DataError(f"the header puts the data at block {data_block}, which is not after "
+                        f"the parameter section (block {parameter_block}) and inside the file "
+                        f"({size} bytes)", field="C3D header")
+    data_start = (data_block - 1) * 512
+    parameters = _c3d_walk_parameters(raw, start + 4, data_start)
+    if analog_per_frame:
+        _c3d_check_analog(raw, parameters, analog_per_frame)
+
+    declared: int | None = None
+    if last < 65535:
+        if last < first:
+            raise DataError(f"the header's last frame {last} is before its first frame {first}",
+                            field="C3D header")
+        declared = last - first + 1
+        frame_bytes = (4 * n_points + analog_per_frame) * (4 if float_storage else 2)
+        if declared * frame_bytes > size - data_start:
+            held = (size - data_start) // frame_bytes if frame_bytes else 0
+            raise DataError(f"the header announces {declared} frames but the data block holds "
+                            f"only {held}; the file is truncated", field="POINT:FRAMES")
+    return _C3DLayout(_C3D_PROCESSORS[processor], n_points, analog_per_frame, first, last,
+                      float_storage, data_start, declared)
+
+
+_C3DParameters = dict[tuple[int, str], tuple[int, tuple[int, ...], int]]
+
+
+def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DParameters]:
+    """Walk the group and parameter records from ``position``; all must lie before ``end``.
+
+    Returns
+    -------
+    dict
+        ``'groups'``: group name (upper case) -> group id; ``'parameters'``: (group id,
+        parameter name in upper case) -> (type, dimensions, byte offset of the values). Read
+        values with :func:`_c3d_parameter_values`.
+    """
+    groups: dict[int, str] = {}
+    found: _C3DParameters = {}
+
+    def done() -> dict[str, Any]:
+        return {"groups": {name: gid for gid, name in groups.items()}, "parameters": found}
+
+    for _ in range(end):  # each record takes at least 4 bytes: this bounds the walk
+        if position + 2 > end:
+            raise DataError("the parameter section runs into the data section without an end "
+                            "record; the file is damaged", field="C3D parameters")
+        n_chars, record_id = struct.unpack_from("<bb", raw, position)
+        if n_chars == 0:
+            return done()
+        name_end = position + 2 + abs(n_chars)
+        name = raw[position + 2: min(name_end, end)].decode("latin-1")
+        group = groups.get(abs(record_id), f"group {abs(record_id)}")
+        where = name if record_id < 0 else f"{group}:{name}"
+        if record_id == 0:
+            raise DataError(f"parameter record '{name}' has group id 0; the parameter section "
+                            f"is damaged", field="C3D parameters")
+        if name_end + 2 > end:
+            raise DataError(f"record '{where}' runs past the parameter section", field=where)
+        link = struct.unpack_from("<h", raw, name_end)[0]
+        body = name_end + 2
+        if record_id < 0:
+            groups[-record_id] = name.upper()
+            content_end = body + 1 + (raw[body] if body < end else 0)
+        else:
+            if body + 2 > end:
+                raise DataError(f"parameter '{where}' runs past the parameter section", field=where)
+            kind = struct.unpack_from("<b", raw, body)[0]
+            n_dims = raw[body + 1]
+            if kind not in (-1, 1, 2, 4):
+                raise DataError(f"parameter '{where}' has type {kind}, not one of -1 (char), 1 "
+                                f"(byte), 2 (int16), 4 (float); the file is damaged", field=where)
+            if n_dims > 7 or body + 2 + n_dims > end:
+                raise DataError(f"parameter '{where}' has {n_dims} dimensions (at most 7)",
+                                field=where)
+            dims = tuple(raw[body + 2 + d] for d in range(n_dims))
+            count = int(np.prod(dims)) if n_dims else 1
+            values_end = body + 2 + n_dims + abs(kind) * count
+            found[(record_id, name.upper())] = (kind, dims, body + 2 + n_dims)
+            content_end = values_end + 1 + (raw[values_end] if values_end < end else 0)
+        if content_end > end:
+            raise DataError(f"record '{where}' runs past the parameter section (into the data "
+                            f"section at byte {end})", field=where)
+        if link == 0:
+            return done()
+        following = name_end + link
+        if following < content_end or following > end:
+            raise DataError(f"record '{where}' points to the next record at byte {following}, "
+                            f"outside {content_end}..{end}; the parameter section is damaged",
+                            field=where)
+        position = following
+    raise DataError("the parameter section does not end", field="C3D parameters")
+
+
+def _c3d_parameter_values(raw: bytes, walked: dict[str, Any], group: str, name: str
+                          ) -> np.ndarray | None:
+    """Numeric values of GROUP:NAME (float64, flattened), or None when absent or textual."""
+    gid = walked["groups"].get(group)
+    entry = walked["parameters"].get((gid, name)) if gid is not None else None
+    if entry is None or entry[0] == -1:
         return None
-    return last - first + 1
+    kind, dims, offset = entry
+    count = int(np.prod(dims)) if dims else 1
+    dtype = {1: "<i1", 2: "<i2", 4: "<f4"}[kind]
+    return np.frombuffer(raw, dtype=dtype, count=count, offset=offset).astype(np.float64)
+
+
+def _c3d_check_analog(raw: bytes, walked: dict[str, Any], analog_per_frame: int) -> None:
+    """Check that ANALOG:USED, SCALE, OFFSET and GEN_SCALE describe the header's analog data.
+
+    ezc3d indexes the scale and offset of every channel without checking that they exist.
+    """
+    used = _c3d_parameter_values(raw, walked, "ANALOG", "USED")
+    if used is None or used.size == 0 or used[0] < 1:
+        raise DataError(f"the header announces {analog_per_frame} analog samples per frame but "
+                        f"ANALOG:USED does not give a channel count", field="ANALOG:USED")
+    channels = int(used[0])
+    if analog_per_frame % channels:
+        raise DataError(f"the header's {analog_per_frame} analog samples per frame are not a "
+                        f"multiple of ANALOG:USED = {channels}", field="ANALOG:USED")
+    for name in ("SCALE", "OFFSET"):
+        total, index = 0, 1
+        while True:
+            values = _c3d_parameter_values(raw, walked, "ANALOG",
+                                           name if index == 1 else f"{name}{index}")
+            if values is None:
+                break
+            total += values.size
+            index += 1
+        if total < channels:
+            raise DataError(f"ANALOG:{name} gives {total} values for {channels} analog channels",
+                            field=f"ANALOG:{name}")
+    gen_scale = _c3d_parameter_values(raw, walked, "ANALOG", "GEN_SCALE")
+    if gen_scale is None or gen_scale.size == 0:
+        raise DataError("ANALOG:GEN_SCALE is missing", field="ANALOG:GEN_SCALE")
 
 
 def _read_c3d(path: Path) -> Recording:
     """Read a C3D file (integer or float storage) with ezc3d."""
     import ezc3d
 
+    layout = _c3d_layout(path.read_bytes())
     try:
         c3d = ezc3d.c3d(str(path))
     except _C3D_ERRORS as error:
@@ -935,7 +1186,7 @@ def _read_c3d(path: Path) -> Recording:
 
     # ezc3d silently returns the frames it could read from a cut data block (and adjusts the
     # header and POINT:FRAMES it returns): compare with the frame count the file's header declares
-    expected = _c3d_declared_frames(path)
+    expected = layout.declared_frames
     if expected is not None and n_frames < expected:
         raise DataError(f"the header announces {expected} frames but the data block holds "
                         f"only {n_frames}; the file is truncated", field="POINT:FRAMES")
@@ -952,6 +1203,8 @@ def _read_c3d(path: Path) -> Recording:
         raise DataError(f"non-finite coordinate at frame {frame} for a point marked valid",
                         field=labels[point])
     xyz = np.where(occluded[:, :, None], np.nan, xyz)
+    xyz_m = xyz * LENGTH_UNITS[units]
+    _check_magnitude(xyz_m, labels, [f"frame {i}" for i in range(n_frames)])
 
     analogs = np.asarray(c3d["data"]["analogs"], dtype=np.float64)
     scale = _c3d_number(c3d, "POINT", "SCALE")
@@ -968,7 +1221,7 @@ def _read_c3d(path: Path) -> Recording:
     }
     times = np.arange(n_frames, dtype=np.float64) / rate
     return Recording(
-        data=_tidy(times, labels, xyz * LENGTH_UNITS[units]),
+        data=_tidy(times, labels, xyz_m),
         rate=rate,
         labels=tuple(labels),
         path=path,
