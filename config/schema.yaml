@@ -22,6 +22,25 @@ definitions:
         type: number
         exclusiveMinimum: 0
         default: 0.1
+      swap_jump:
+        description: >
+          marker swap check: largest change (m) of the distance between two markers on one
+          segment (epicondyles; olecranon and styloids; shoulder labels) from one sample to the
+          next; a larger jump inside the window is an error naming the labels and the frames.
+          Soft-tissue artefacts change these distances smoothly (the shipped trial: at most 2.1 mm
+          per sample). null turns the check off
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: 0.02
+      swap_turn:
+        description: >
+          marker swap check: largest turn (degrees) of the direction between two markers on one
+          segment from one sample to the next; two labels exchanged on one segment reverse it
+          (180 degrees) without changing their distance
+        type: number
+        exclusiveMinimum: 0
+        maximum: 180
+        default: 135
       lowpass:
         type: object
         additionalProperties: false
@@ -48,6 +67,8 @@ definitions:
     properties:
       gap_fill: {type: string, enum: [linear, cubic, none]}
       max_gap: {type: number, exclusiveMinimum: 0}
+      swap_jump: {type: [number, "null"], exclusiveMinimum: 0}
+      swap_turn: {type: number, exclusiveMinimum: 0, maximum: 180}
       lowpass:
         type: object
         additionalProperties: false

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from armocap import MODEL_MARKERS
 from armocap.cleaning import CLEAN_COLUMNS, clean_trial, nan_runs
-from armocap.config import CleaningSettings, LowpassSettings, TrialConfig
+from armocap.config import CleaningSettings, LowpassSettings, TrialConfig, load_yaml
 from armocap.errors import ArmocapError, DataError
+from armocap.readers import read_recording
 from armocap.sta import MarkerPair, distance_series, distance_statistics
 from armocap.writers import write_optitrack_csv
 
@@ -172,3 +175,171 @@ def test_sta_statistics_of_a_rigid_and_a_sliding_pair() -> None:
     assert stats.loc["el_in-el_tip", "n_frames"] == n - 5
     assert stats.loc["el_in-el_tip", "range_m"] == pytest.approx(0.01, abs=1e-12)  # the slide, end to end
     assert stats.loc["el_in-el_out", "paper_mean_m"] == 0.09
+
+
+# ---------------------------------------------------------------------------------------------
+# The shipped trial: labels, marker swaps, time stamps
+# ---------------------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "data" / "raw" / "steering_quarter_turn.csv"
+
+
+def shipped_trial(path: Path = SHIPPED, **changes) -> TrialConfig:
+    config = load_yaml(ROOT / "config" / "config.yaml")
+    entry = {**config["trials"]["steering"], "file": str(path), "format": None}
+    entry["markers"] = {**entry["markers"], **changes.pop("markers", {})}
+    entry.update(changes)
+    return TrialConfig.from_dict("steering", entry, root=ROOT)
+
+
+def shipped_settings() -> CleaningSettings:
+    config = load_yaml(ROOT / "config" / "config.yaml")
+    return CleaningSettings.from_dict(config["cleaning"])
+
+
+def shipped_positions() -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    recording = read_recording(SHIPPED)
+    return recording.times(), {lab: recording.positions([lab])[:, 0] for lab in recording.labels}
+
+
+def test_shipped_trial_does_not_trip_the_swap_check() -> None:
+    """Soft-tissue artefact up to 12 mm, noise 0.3 mm, 100 Hz: far below the defaults."""
+    settings = shipped_settings()
+    assert settings.swap_jump == 0.02 and settings.swap_turn == 135.0
+    _, report = clean_trial(shipped_trial(), settings)
+    check = report.swap_check
+    assert set(check) >= {"el_in-el_out", "el_tip-wr_th", "el_tip-wr_pi", "wr_th-wr_pi"}
+    assert len(check) == 4 + 3  # and the three pairs of shoulder labels
+    jumps = [v["max_distance_jump_m"] for v in check.values()]
+    turns = [v["max_turn_deg"] for v in check.values()]
+    # measured 2.11 mm and 3.6 degrees per sample: a margin of 9 and 37 to the thresholds
+    assert max(jumps) < 0.0025 and max(turns) < 4.0, check
+
+
+def swapped_file(tmp_path: Path, a: str, b: str, frames: slice) -> Path:
+    """The shipped recording with labels a and b exchanging places over ``frames``."""
+    t, positions = shipped_positions()
+    positions[a], positions[b] = positions[a].copy(), positions[b].copy()
+    positions[a][frames], positions[b][frames] = positions[b][frames].copy(), positions[a][frames].copy()
+    path = tmp_path / "swapped.csv"
+    write_optitrack_csv(path, t, positions, units="mm", rate=100.0)
+    return path
+
+
+def test_swap_within_a_pair_reverses_it_and_is_reported(tmp_path) -> None:
+    """The epicondyles exchange labels from frame 40 to 54: their distance stays, their
+    direction reverses."""
+    path = swapped_file(tmp_path, "RElbowIn", "RElbowOut", slice(40, 55))
+    with pytest.raises(DataError) as err:
+        clean_trial(shipped_trial(path), shipped_settings())
+    msg = str(err.value)
+    assert err.value.field == "markers.el_in, markers.el_out" and err.value.trial == "steering"
+    assert "swapped.csv" in msg and "marker swap suspected at frames 39-40" in msg
+    assert "'RElbowIn'" in msg and "'RElbowOut'" in msg and "turns by" in msg
+    assert "further swap signs at frames 54-55" in msg  # and back
+    # the two largest displacements of that step are the swapped markers (9 cm each)
+    assert "largest displacements in that step are el_out ('RElbowOut')" in msg or \
+        "largest displacements in that step are el_in ('RElbowIn')" in msg
+
+
+def test_swap_across_segments_makes_distances_jump(tmp_path) -> None:
+    path = swapped_file(tmp_path, "RElbowOut", "RWristThumb", slice(45, 91))
+    with pytest.raises(DataError) as err:
+        clean_trial(shipped_trial(path), shipped_settings())
+    msg = str(err.value)
+    assert "marker swap suspected at frames 44-45" in msg and "jumps from" in msg
+    assert err.value.field == "markers.el_in, markers.el_out"
+    assert "further swap signs at frames 43-48" in msg  # el_tip-wr_th, across the gap of el_tip
+    for label in ("RElbowOut", "RWristThumb"):  # the two markers that moved most
+        assert f"('{label}')" in msg.split("largest displacements")[1]
+
+
+def test_swap_check_can_be_turned_off_and_its_threshold_is_the_config_key(tmp_path) -> None:
+    path = swapped_file(tmp_path, "RElbowOut", "RWristThumb", slice(45, 91))
+    table, report = clean_trial(shipped_trial(path), CleaningSettings(swap_jump=None))
+    assert len(table) == 50
+    assert report.swap_check["el_in-el_out"]["max_distance_jump_m"] > 0.1
+    # a threshold just below the shipped trial's largest jump trips it
+    with pytest.raises(DataError, match="cleaning.swap_jump = 2 mm"):
+        clean_trial(shipped_trial(), CleaningSettings(swap_jump=0.002))
+
+
+def test_label_behind_a_subject_prefix_is_matched_and_reported(tmp_path) -> None:
+    t, positions = shipped_positions()
+    prefixed = {f"Subj01:{label}" if not label.startswith(("Shoulder", "Hand")) else label: x
+                for label, x in positions.items()}
+    path = tmp_path / "prefixed.csv"
+    write_optitrack_csv(path, t, prefixed, rate=100.0)
+    table, report = clean_trial(shipped_trial(path), shipped_settings())
+    assert report.labels["el_in"] == "Subj01:RElbowIn" and report.labels["hand"] == "Hand"
+    assert "el_in: label 'RElbowIn' is the file's 'Subj01:RElbowIn'" in report.notes
+    reference, _ = clean_trial(shipped_trial(), shipped_settings())
+    pd.testing.assert_frame_equal(table, reference)
+
+
+def test_two_subjects_make_a_label_ambiguous(tmp_path) -> None:
+    t, positions = shipped_positions()
+    two = dict(positions)
+    for label in ("RElbowIn", "RElbowOut"):
+        x = two.pop(label)
+        two[f"SubjA:{label}"], two[f"SubjB:{label}"] = x, x + 0.5
+    path = tmp_path / "two.csv"
+    write_optitrack_csv(path, t, two, rate=100.0)
+    with pytest.raises(DataError) as err:
+        clean_trial(shipped_trial(path), shipped_settings())
+    msg = str(err.value)
+    assert err.value.field == "markers.el_in" and "two.csv" in msg and "trial 'steering'" in msg
+    assert "label 'RElbowIn' is ambiguous" in msg
+    assert "'SubjA:RElbowIn' and 'SubjB:RElbowIn'" in msg and "write the full label" in msg
+    # the full label resolves it
+    table, report = clean_trial(shipped_trial(path, markers={"el_in": "SubjA:RElbowIn",
+                                                             "el_out": "SubjA:RElbowOut"}),
+                                shipped_settings())
+    assert report.labels["el_out"] == "SubjA:RElbowOut" and len(table) == 50
+
+
+def test_rigid_body_marker_names_are_ambiguous_without_their_body() -> None:
+    """The shipped file has Shoulder:Marker1 and Hand:Marker1."""
+    with pytest.raises(DataError, match="'Shoulder:Marker1' and 'Hand:Marker1'") as err:
+        clean_trial(shipped_trial(shoulder=["Marker1", "Shoulder:Marker2"]), shipped_settings())
+    assert err.value.field == "shoulder"
+
+
+def test_two_model_markers_on_one_label_are_refused() -> None:
+    with pytest.raises(DataError, match="already el_in") as err:
+        clean_trial(shipped_trial(markers={"el_out": "RElbowIn"}), shipped_settings())
+    assert err.value.field == "markers.el_out"
+
+
+def test_dropped_frame_inside_the_window_is_refused_outside_it_is_kept(tmp_path) -> None:
+    t, positions = shipped_positions()
+    keep = np.ones(len(t), bool)
+    keep[[10, 50]] = False  # frame 50 is inside the window 0.20-0.69 s, frame 10 before it
+    path = tmp_path / "dropped.csv"
+    write_optitrack_csv(path, t[keep], {k: v[keep] for k, v in positions.items()}, rate=100.0)
+    with pytest.raises(DataError) as err:
+        clean_trial(shipped_trial(path), shipped_settings())
+    msg = str(err.value)
+    assert err.value.field == "Time (Seconds)" and "dropped.csv" in msg
+    assert "step by 20 ms" in msg and "dropped or doubled frame" in msg
+    keep[50] = True
+    write_optitrack_csv(path, t[keep], {k: v[keep] for k, v in positions.items()}, rate=100.0)
+    table, _ = clean_trial(shipped_trial(path, window=[0.19, 0.68]), shipped_settings())
+    np.testing.assert_allclose(np.diff(table["t"]), 0.01, atol=1e-12)
+
+
+def test_time_stamps_rounded_at_120_hz_are_regularised(tmp_path) -> None:
+    """Motive writes 6 decimals: at 120 Hz the steps alternate 8.333 and 8.334 ms, which the
+    solvers' equal-spacing check (1e-6 s) would refuse."""
+    t, pos = smooth_positions(n=120)
+    t = np.round(np.arange(120) / 120.0, 6)
+    path = tmp_path / "r120.csv"
+    write_optitrack_csv(path, t, pos, units="mm", rate=120.0)
+    trial = TrialConfig(name="t1", file=path, window=(0.2, 0.69), markers=LABELS, shoulder=SHOULDER,
+                        vertical="+y", height=1.76, mass=75.0)
+    table, report = clean_trial(trial, CleaningSettings())
+    steps = np.diff(table["t"].to_numpy())
+    assert np.abs(steps - 1 / 120).max() < 1e-12
+    assert table["t"].iloc[0] == pytest.approx(0.2, abs=1e-6)
+    assert any("regularised" in note for note in report.notes)

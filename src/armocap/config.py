@@ -164,20 +164,33 @@ class CleaningSettings:
         ``linear``, ``cubic`` or ``none`` (gaps left open, NaN, for the solver to skip).
     max_gap
         Longest fillable gap (s); a longer gap inside the window is an error.
+    swap_jump
+        Largest change (m) of the distance between two markers on one segment from one sample
+        to the next; a larger jump inside the window is reported as a marker swap. None turns
+        the swap check off.
+    swap_turn
+        Largest turn (degrees) of the direction between two markers on one segment from one
+        sample to the next; a larger turn (two labels exchanged on one segment reverse it) is
+        reported as a marker swap.
     lowpass
         Optional zero-lag low-pass filter.
     """
 
     gap_fill: str = "cubic"
     max_gap: float = 0.1
+    swap_jump: float | None = 0.02
+    swap_turn: float = 135.0
     lowpass: LowpassSettings = field(default_factory=LowpassSettings)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "CleaningSettings":
         lp = d.get("lowpass", {}) or {}
+        swap_jump = d.get("swap_jump", 0.02)
         return cls(
             gap_fill=str(d.get("gap_fill", "cubic")),
             max_gap=float(d.get("max_gap", 0.1)),
+            swap_jump=None if swap_jump is None else float(swap_jump),
+            swap_turn=float(d.get("swap_turn", 135.0)),
             lowpass=LowpassSettings(
                 enabled=bool(lp.get("enabled", False)),
                 cutoff_hz=float(lp.get("cutoff_hz", 6.0)),

@@ -95,7 +95,8 @@ class Recording:
         The length unit the file declared: ``'mm'``, ``'cm'`` or ``'m'``.
     meta
         Anything else useful from the header (take name, software, rigid bodies, analog data...).
-        ``meta['trial']`` is the trial name given to the reader, if any.
+        ``meta['trial']`` is the trial name given to the reader, if any; ``meta['time_field']``
+        names the column or parameter the times come from (for messages).
     """
 
     data: pd.DataFrame
@@ -142,19 +143,62 @@ class Recording:
         """
         wanted = [labels] if isinstance(labels, str) else list(labels)
         index = {label: i for i, label in enumerate(self.labels)}
-        for label in wanted:
-            if label not in index:
-                hint = _closest_hint(label, self.labels)
-                raise DataError(
-                    f"marker '{label}' is not in this recording{hint}; "
-                    f"labels present: {', '.join(self.labels)}",
-                    trial=self.meta.get("trial"),
-                    file=self.path,
-                    field=label,
-                )
+        resolved = [self.resolve_label(label) for label in wanted]
         xyz = self.data[["x", "y", "z"]].to_numpy(dtype=np.float64)
         xyz = xyz.reshape(self.n_frames, len(self.labels), 3)
-        return xyz[:, [index[label] for label in wanted], :].copy()
+        return xyz[:, [index[label] for label in resolved], :].copy()
+
+    def resolve_label(self, label: str, field: str | None = None) -> str:
+        """The file's label that a configured label names (see :func:`match_label`).
+
+        Parameters
+        ----------
+        label
+            A label as configured: the file's label itself, or the part after a subject or
+            asset prefix (``RElbowIn`` for ``Subject1:RElbowIn``).
+        field
+            The error's field (default: ``label``).
+
+        Raises
+        ------
+        DataError
+            No label matches (the message lists the labels present and the closest match), or
+            several do (labels of two subjects or assets).
+        """
+        matches = match_label(label, self.labels)
+        if len(matches) == 1:
+            return matches[0]
+        context = {"trial": self.meta.get("trial"), "file": self.path, "field": field or label}
+        if matches:
+            raise DataError(ambiguous_label_message(label, matches), **context)
+        hint = _closest_hint(label, self.labels)
+        raise DataError(f"marker '{label}' is not in this recording{hint}; "
+                        f"labels present: {', '.join(self.labels)}", **context)
+
+
+def match_label(label: str, labels: Sequence[str]) -> list[str]:
+    """The labels of a file that a configured label can name.
+
+    A label names itself; failing that, it names every label that ends in ``':' + label``:
+    Vicon Nexus prefixes each marker with its subject (``Subject1:RElbowIn``), Motive names rigid
+    body markers ``Body:Marker1``. One match is unambiguous (cleaning reports it); several mean
+    the file holds two subjects or assets with that marker, and the full label must be given.
+
+    Returns
+    -------
+    list of str
+        ``[label]`` for an exact match, else the prefixed matches in file order (maybe none).
+    """
+    if label in labels:
+        return [label]
+    return [candidate for candidate in labels if candidate.endswith(":" + label)]
+
+
+def ambiguous_label_message(label: str, matches: Sequence[str]) -> str:
+    """The message for a configured label that several of a file's labels end in."""
+    listed = " and ".join(f"'{m}'" for m in matches)
+    return (f"label '{label}' is ambiguous: the file holds {listed} (labels of {len(matches)} "
+            f"subjects or assets); write the full label, e.g. '{matches[0]}'")
 
 
 # --------------------------------------------------------------------------------------------
@@ -812,6 +856,7 @@ def _read_optitrack_csv(path: Path) -> Recording:
         "rotation_type": header.get("Rotation Type"),
         "coordinate_space": header.get("Coordinate Space"),
         "first_file_frame": int(frames[0]),
+        "time_field": time_field,
         **info,
     }
     return Recording(
@@ -915,6 +960,7 @@ def _read_trc(path: Path) -> Recording:
         "orig_data_start_frame": header.get("OrigDataStartFrame"),
         "orig_num_frames": header.get("OrigNumFrames"),
         "first_file_frame": int(frames[0]),
+        "time_field": "Time",
     }
     return Recording(
         data=_tidy(times, labels, xyz_m),
@@ -1213,6 +1259,7 @@ def _read_c3d(path: Path) -> Recording:
         "point_scale": scale,
         "storage": "integer" if scale is not None and scale > 0 else "float",
         "first_frame": int(c3d["header"]["points"]["first_frame"]),
+        "time_field": "POINT:RATE",  # t = frame / rate
         "n_occluded": int(occluded.sum()),
         "analog_labels": _c3d_strings(c3d, "ANALOG", "LABELS")[: analogs.shape[1]],
         "analog_rate": _c3d_number(c3d, "ANALOG", "RATE") if analogs.shape[1] else None,
