@@ -91,3 +91,146 @@ def test_trial_cleaning_overrides_only_what_it_names(config: dict) -> None:
 @pytest.mark.parametrize(("axis", "expected"), [("+y", (0, -9.81, 0)), ("-z", (0, 0, 9.81)), ("+x", (-9.81, 0, 0))])
 def test_gravity_points_down_the_vertical(axis: str, expected) -> None:
     np.testing.assert_allclose(gravity_vector(axis), expected, atol=0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Every field of the schema: a wrong type, and an unknown key beside it
+# ---------------------------------------------------------------------------------------------
+
+WRONG_VALUE = {"string": 12345, "number": "abc", "integer": 1.5, "boolean": "yes",
+               "array": "not a list", "object": ["not", "a", "mapping"], "null": "abc"}
+
+
+def _deref(node: dict, schema: dict) -> dict:
+    while "$ref" in node:
+        node = schema["definitions"][node["$ref"].rsplit("/", 1)[-1]]
+    return node
+
+
+def schema_fields(schema: dict) -> list[tuple[tuple, dict]]:
+    """(path, schema node) of every property of the schema, a trial being 'steering' and an
+    array's items being its first element."""
+    out: list[tuple[tuple, dict]] = []
+
+    def walk(path: tuple, node: dict) -> None:
+        node = _deref(node, schema)
+        if path:
+            out.append((path, node))
+        for name, sub in node.get("properties", {}).items():
+            walk(path + (name,), sub)
+        if isinstance(node.get("additionalProperties"), dict):
+            walk(path + ("steering",), node["additionalProperties"])
+        if isinstance(node.get("items"), dict):
+            walk(path + (0,), node["items"])
+
+    walk((), schema)
+    return out
+
+
+SCHEMA_FIELDS = schema_fields(load_yaml(SCHEMA))
+OBJECT_FIELDS = [(p, n) for p, n in [((), load_yaml(SCHEMA)), *SCHEMA_FIELDS]
+                 if n.get("properties")]
+
+
+def wrong_value(node: dict):
+    types = node.get("type", "object")
+    types = [types] if isinstance(types, str) else types
+    return WRONG_VALUE[types[0]]
+
+
+def set_path(config: dict, path: tuple, value) -> None:
+    node = config
+    for part in path[:-1]:
+        if isinstance(node, dict):
+            node = node.setdefault(part, {})
+        else:
+            node = node[part]
+    node[path[-1]] = value
+
+
+def dotted(path: tuple) -> str:
+    return ".".join(str(p) for p in path)
+
+
+def test_the_walk_covers_the_schema() -> None:
+    names = {dotted(p) for p, _ in SCHEMA_FIELDS}
+    for name in ("trials.steering.window.0", "trials.steering.subject.mass",
+                 "trials.steering.cleaning.lowpass.order", "cleaning.swap_jump", "sta.pairs.0.a",
+                 "ocp.u_bound", "solver.ipopt", "grid.rates.0", "mechanics_checks.h"):
+        assert name in names
+    assert len(SCHEMA_FIELDS) > 60
+
+
+@pytest.mark.parametrize(("path", "node"), SCHEMA_FIELDS, ids=[dotted(p) for p, _ in SCHEMA_FIELDS])
+def test_every_field_with_a_wrong_type_names_trial_and_field(config: dict, path, node) -> None:
+    bad = copy.deepcopy(config)
+    set_path(bad, path, wrong_value(node))
+    with pytest.raises(ConfigError) as err:
+        validate_config(bad, SCHEMA, file="config/config.yaml")
+    msg = str(err.value)
+    assert err.value.field == dotted(path), msg
+    assert "is not of type" in msg and "config/config.yaml" in msg
+    if path[0] == "trials" and len(path) > 1:
+        assert err.value.trial == "steering" and "trial 'steering'" in msg
+
+
+@pytest.mark.parametrize(("path", "node"), OBJECT_FIELDS,
+                         ids=[dotted(p) or "<top>" for p, _ in OBJECT_FIELDS])
+def test_unknown_key_at_every_level_gives_the_closest_valid_key(config: dict, path, node) -> None:
+    bad = copy.deepcopy(config)
+    key = next(iter(node["properties"]))
+    set_path(bad, (*path, key + "x"), 1)
+    with pytest.raises(ConfigError) as err:
+        validate_config(bad, SCHEMA, file="config/config.yaml")
+    msg = str(err.value)
+    assert err.value.field == dotted((*path, key + "x")), msg
+    assert f"unknown key '{key}x' (did you mean '{key}'?)" in msg
+
+
+@pytest.mark.parametrize(
+    ("mutate", "field", "words"),
+    [
+        (lambda c: c["grid"].update(objectives=["feasible", "min_jerk"]), "grid.objectives.1",
+         "is not one of"),
+        (lambda c: c["grid"].update(objectives=["min_torque_chnge"]), "grid.objectives.0",
+         "did you mean 'min_torque_change'"),
+        (lambda c: c["grid"].update(inits=["lineer"]), "grid.inits.0", "did you mean 'linear'"),
+        (lambda c: c["solver"].update(name="snopt"), "solver.name", "is not one of"),
+        (lambda c: c["solver"].update(name="ipot"), "solver.name", "did you mean 'ipopt'"),
+        (lambda c: c["grid"].update(rates=[0, 1, 2]), "grid.rates.0", "less than the minimum of 1"),
+        (lambda c: c["grid"].update(rates=[1, 1]), "grid.rates", "non-unique"),
+        (lambda c: c["grid"].update(rates=[]), "grid.rates", "should be non-empty"),
+        (lambda c: c["trials"]["steering"].update(window=[-0.1, 0.5]), "trials.steering.window.0",
+         "less than the minimum of 0"),
+        (lambda c: c["cleaning"].update(swap_turn=270), "cleaning.swap_turn", "maximum of 180"),
+        (lambda c: c["cleaning"].update(swap_jump=0), "cleaning.swap_jump", "less than or equal"),
+        (lambda c: c["trials"]["steering"].update(cleaning={"swap_jmp": 0.05}),
+         "trials.steering.cleaning.swap_jmp", "did you mean 'swap_jump'"),
+        (lambda c: c["trials"]["steering"]["markers"].update(el_out="RElbowIn"),
+         "trials.steering.markers.el_out", "same label as el_in"),
+    ],
+)
+def test_bad_names_and_values(config: dict, mutate, field: str, words: str) -> None:
+    bad = copy.deepcopy(config)
+    mutate(bad)
+    with pytest.raises(ConfigError) as err:
+        validate_config(bad, SCHEMA, file="config/config.yaml")
+    assert err.value.field == field, str(err.value)
+    assert words in str(err.value) and "config/config.yaml" in str(err.value)
+
+
+def test_swap_check_can_be_turned_off(config: dict) -> None:
+    config["cleaning"]["swap_jump"] = None
+    validate_config(config, SCHEMA)
+    assert CleaningSettings.from_dict(config["cleaning"]).swap_jump is None
+
+
+def test_a_rate_above_the_window_is_refused_by_the_solve() -> None:
+    """Known only once the window's samples are counted: checked where the solve starts."""
+    from armocap.experiments import _check_rate
+
+    _check_rate(49, 49, "steering")
+    for rate in (0, 50):
+        with pytest.raises(ConfigError, match=f"rate n = {rate} is outside 1..49") as err:
+            _check_rate(rate, 49, "steering")
+        assert err.value.trial == "steering" and err.value.field == "grid.rates"

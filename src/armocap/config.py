@@ -142,6 +142,18 @@ def validate_config(
                 file=file,
                 field=f"trials.{name}.window",
             )
+        seen: dict[str, str] = {}
+        for marker in MODEL_MARKERS:
+            label = trial["markers"][marker]
+            if label in seen:
+                raise ConfigError(
+                    f"model marker {marker} has the same label as {seen[label]} ('{label}'); "
+                    f"every model marker needs its own label",
+                    trial=name,
+                    file=file,
+                    field=f"trials.{name}.markers.{marker}",
+                )
+            seen[label] = marker
     return config
 
 
