@@ -93,9 +93,11 @@ properties:
           type: string
           minLength: 1
         format:
-          description: file format; if absent, taken from the extension (.csv, .c3d, .trc)
+          description: >
+            file format; if absent, taken from the extension (.csv optitrack_csv, .c3d, .trc);
+            a Vicon Nexus CSV export needs vicon_csv
           type: string
-          enum: [optitrack_csv, c3d, trc]
+          enum: [optitrack_csv, c3d, trc, vicon_csv]
         window:
           description: analysed time window [start, end] in s from the first sample, both ends included
           type: array

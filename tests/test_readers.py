@@ -10,7 +10,8 @@ import pytest
 
 from armocap.errors import DataError
 from armocap.readers import FORMATS, LENGTH_UNITS, Recording, detect_format, read_recording
-from armocap.writers import write_c3d, write_optitrack_csv, write_trc
+from armocap.readers import describe, main
+from armocap.writers import write_c3d, write_optitrack_csv, write_trc, write_vicon_csv
 
 RATE = 100.0
 N_FRAMES = 60
@@ -264,7 +265,7 @@ def test_detect_format_by_extension_and_override(tmp_path):
     assert detect_format("a.csv") == "optitrack_csv"
     assert detect_format("B.C3D") == "c3d" and detect_format(Path("x/y.trc")) == "trc"
     assert detect_format("a.csv", "trc") == "trc"
-    assert set(FORMATS) == {"optitrack_csv", "c3d", "trc"}
+    assert set(FORMATS) == {"optitrack_csv", "c3d", "trc", "vicon_csv"}
     t, positions = trajectory()
     path = tmp_path / "export.txt"
     write_trc(path, t, positions, rate=RATE)
@@ -534,3 +535,125 @@ def test_motive_header_of_another_format_version(tmp_path, csv_lines, version):
     error = expect_error(save(tmp_path / "version.csv", csv_lines), "Format Version",
                          match=f"Format Version '{version}'")
     assert "1.2x" in str(error)
+
+
+# ---------------------------------------------------------------------------------------------
+# Files as labs write them
+# ---------------------------------------------------------------------------------------------
+
+
+def test_motive_3_parent_row_is_read(tmp_path, csv_lines):
+    """Motive 3 can add a 'Parent' description row below 'ID'."""
+    t, positions = trajectory()
+    width = len(csv_lines[2].split(","))
+    parent = ",Parent," + ",".join(["Skeleton"] * (width - 2))
+    save(tmp_path / "motive3.csv", [*csv_lines[:5], parent, *csv_lines[5:]])
+    check_round_trip(read_recording(tmp_path / "motive3.csv"), t, positions, TEXT_TOL)
+
+
+def test_trc_as_opensim_writes_it(tmp_path):
+    """OpenSim's TRCFileAdapter: full path in line 1, OrigDataStartFrame 0, trailing tabs on
+    every line, 17 significant digits, 'nan' for occluded samples."""
+    t, positions = trajectory()
+    path = tmp_path / "opensim.trc"
+    write_trc(path, t, positions, units="m", rate=RATE, style="opensim")
+    text = path.read_text()
+    assert "\tnan\tnan\tnan\t" in text and text.splitlines()[3].endswith("hand\t\t\t")
+    recording = read_recording(path)
+    assert recording.meta["orig_data_start_frame"] == "0"
+    check_round_trip(recording, t, positions, 1e-12)  # 17 digits: exact to round-off
+
+
+def test_c3d_with_more_than_255_points_uses_labels2(tmp_path):
+    """Vicon and ezc3d split POINT:LABELS beyond 255 points into POINT:LABELS2."""
+    t = np.arange(5) / RATE
+    positions = {f"M{i:03d}": np.full((5, 3), 0.001 * i) for i in range(300)}
+    write_c3d(tmp_path / "many.c3d", t, positions, rate=RATE, integer=True)
+    recording = read_recording(tmp_path / "many.c3d")
+    assert recording.labels == tuple(positions)
+    np.testing.assert_allclose(recording.positions(["M299"])[:, 0], 0.299, atol=1e-5)
+
+
+@pytest.mark.parametrize("devices", [False, True])
+@pytest.mark.parametrize("units", ["mm", "m"])
+def test_vicon_nexus_csv_round_trip(tmp_path, devices, units):
+    t, positions = trajectory()
+    path = tmp_path / "nexus.csv"
+    write_vicon_csv(path, t + 0.4, positions, units=units, rate=RATE, subject="ADL001",
+                    first_frame=41, devices=devices)
+    recording = read_recording(path, "vicon_csv", trial="v1")
+    assert recording.format == "vicon_csv" and recording.source_units == units
+    assert recording.labels == tuple(f"ADL001:{label}" for label in LABELS)
+    assert recording.meta["subjects"] == ["ADL001"] and recording.meta["first_file_frame"] == 41
+    np.testing.assert_allclose(recording.times(), t + 0.4, atol=1e-12)  # (Frame - 1) / rate
+    got = recording.positions([f"ADL001:{label}" for label in LABELS])
+    want = stacked(positions)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    assert np.nanmax(np.abs(got - want)) <= TEXT_TOL
+    # the configured label without the subject prefix names the same marker
+    np.testing.assert_array_equal(recording.positions(["el_in"]), got[:, :1])
+
+
+def test_vicon_nexus_csv_bad_input(tmp_path):
+    t, positions = trajectory()
+    path = tmp_path / "nexus.csv"
+    write_vicon_csv(path, t, positions, rate=RATE)
+    lines = path.read_text().splitlines()
+    expect_error(path, "Format Version", match="set the trial's format to vicon_csv")
+    expect_error(save(tmp_path / "no_units.csv", [*lines[:4], ",," + "," * 17, *lines[5:]]),
+                 "units", match="never guesses units", fmt="vicon_csv")
+    deg = lines[4].split(",")
+    deg[2:5] = ["deg"] * 3
+    expect_error(save(tmp_path / "deg.csv", [*lines[:4], ",".join(deg), *lines[5:]]), "units",
+                 match="not a length", fmt="vicon_csv")
+    expect_error(save(tmp_path / "devices.csv", ["Devices", *lines[1:]]), "Trajectories",
+                 match="sections found: Devices", fmt="vicon_csv")
+    expect_error(save(tmp_path / "cut.csv", [*lines[:20], lines[20][:25]]), "Frame",
+                 match="line 21", fmt="vicon_csv")
+    dup = [*lines[:10], lines[9], *lines[10:]]
+    expect_error(save(tmp_path / "dup.csv", dup), "Frame", match="duplicated time stamps",
+                 fmt="vicon_csv")
+    sub = list(lines)
+    sub[8] = set_cell(sub[8], 1, "1")
+    expect_error(save(tmp_path / "sub.csv", sub), "Sub Frame", match="line 9", fmt="vicon_csv")
+    text = list(lines)
+    text[8] = set_cell(text[8], 5, "12,5".replace(",", ";"))
+    expect_error(save(tmp_path / "text.csv", text), "Subject:el_out", match="'12;5'",
+                 fmt="vicon_csv")
+    write_optitrack_csv(tmp_path / "motive.csv", t, positions, rate=RATE)
+    expect_error(tmp_path / "motive.csv", "format", match="Motive CSV export, not a Vicon",
+                 fmt="vicon_csv")
+
+
+def test_two_subjects_in_one_vicon_file_make_a_label_ambiguous(tmp_path):
+    t, positions = trajectory()
+    path = tmp_path / "two.csv"
+    write_vicon_csv(path, t, {**{f"SubjA:{k}": v for k, v in positions.items()},
+                              **{f"SubjB:{k}": v + 1.0 for k, v in positions.items()}},
+                    rate=RATE, subject=None)
+    recording = read_recording(path, "vicon_csv", trial="v2")
+    assert recording.meta["subjects"] == ["SubjA", "SubjB"]
+    with pytest.raises(DataError) as info:
+        recording.positions(["el_tip"])
+    text = str(info.value)
+    assert "trial 'v2'" in text and "two.csv" in text and "field 'el_tip'" in text
+    assert "'SubjA:el_tip' and 'SubjB:el_tip'" in text and "ambiguous" in text
+    np.testing.assert_allclose(recording.positions(["SubjB:el_tip"])[:, 0],
+                               positions["el_tip"] + 1.0, atol=TEXT_TOL)
+
+
+def test_command_line_lists_labels_units_rate_and_gaps(tmp_path, capsys):
+    t, positions = trajectory()
+    write_c3d(tmp_path / "lab.c3d", t, positions, units="mm", rate=RATE)
+    assert main([str(tmp_path / "lab.c3d")]) == 0
+    out = capsys.readouterr().out
+    assert "format: c3d (armocap)" in out and "units: mm" in out
+    assert f"rate: 100 Hz, {N_FRAMES} frames, 0.590 s" in out
+    # el_out misses frames 10-13, hand 55-59 (its last sample present is at 0.54 s)
+    assert "el_out       4 missing     0.000    0.590" in out
+    assert "hand         5 missing     0.000    0.540" in out
+    lines = describe(read_recording(tmp_path / "lab.c3d"))
+    assert len(lines) == 5 + len(LABELS)
+    (tmp_path / "bad.trc").write_text("nothing\n")
+    assert main([str(tmp_path / "bad.trc")]) == 1
+    assert "field 'PathFileType'" in capsys.readouterr().err

@@ -1,9 +1,10 @@
 """Readers for optical motion-capture recordings.
 
-Three formats are read into one tidy table (:class:`Recording`):
+Four formats are read into one tidy table (:class:`Recording`):
 
 ``optitrack_csv``
-    OptiTrack Motive CSV export (Format Version 1.21 .. 1.25, Motive 1.x/2.x/3.x): a first line of
+    OptiTrack Motive CSV export (the 1.2x Format Versions, e.g. 1.21 .. 1.25; others are
+    refused): a first line of
     comma-separated ``key,value`` header pairs, an empty line, the description rows ``Type``,
     ``Name``, ``ID`` (Motive 3 may add ``Parent``), the component row (``Rotation``, ``Position``,
     ``Mean Marker Error``, ``Marker Quality``), the axis row ``Frame,Time (Seconds),X,Y,Z,...``
@@ -12,6 +13,9 @@ Three formats are read into one tidy table (:class:`Recording`):
     C3D (integer or float storage), read with :mod:`ezc3d`.
 ``trc``
     OpenSim / Motion Analysis TRC (``PathFileType 4``), tab-separated.
+``vicon_csv``
+    Vicon Nexus CSV export, its 'Trajectories' section (``Subject:Marker`` labels, a units
+    row); never chosen from the extension, which ``.csv`` gives to ``optitrack_csv``.
 
 Every problem with a file raises :class:`~armocap.errors.DataError` naming the trial, the file and
 the header field, column or marker involved.
@@ -34,7 +38,7 @@ import pandas as pd
 
 from armocap.errors import DataError
 
-FORMATS: tuple[str, ...] = ("optitrack_csv", "c3d", "trc")
+FORMATS: tuple[str, ...] = ("optitrack_csv", "c3d", "trc", "vicon_csv")
 """The recording formats :func:`read_recording` understands."""
 
 EXTENSIONS: dict[str, str] = {".csv": "optitrack_csv", ".c3d": "c3d", ".trc": "trc"}
@@ -280,7 +284,8 @@ def read_recording(
     path = Path(path)
     fmt = detect_format(path, format, trial=trial)
     _check_file(path, trial)
-    readers = {"optitrack_csv": _read_optitrack_csv, "c3d": _read_c3d, "trc": _read_trc}
+    readers = {"optitrack_csv": _read_optitrack_csv, "c3d": _read_c3d, "trc": _read_trc,
+               "vicon_csv": _read_vicon_csv}
     try:
         recording = readers[fmt](path)
     except DataError as error:
@@ -625,6 +630,13 @@ def _motive_header(cells: list[str]) -> dict[str, str]:
                     f"re-export from Motive (or convert the delimiter to ',')",
                     field="delimiter",
                 )
+    if first in VICON_SECTIONS:
+        raise DataError(
+            f"not an OptiTrack Motive CSV export: the first line is '{first}', which begins a "
+            f"section of a Vicon Nexus CSV export; set the trial's format to vicon_csv "
+            f"(--format vicon_csv on the command line)",
+            field="Format Version",
+        )
     if first != "Format Version":
         raise DataError(
             f"not an OptiTrack Motive CSV export: the first line must begin with "
@@ -865,6 +877,132 @@ def _read_optitrack_csv(path: Path) -> Recording:
         labels=tuple(labels),
         path=path,
         format="optitrack_csv",
+        source_units=units,
+        meta=meta,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Vicon Nexus CSV
+# --------------------------------------------------------------------------------------------
+
+VICON_SECTIONS: tuple[str, ...] = ("Devices", "Joints", "Model Outputs", "Segments",
+                                   "Trajectories")
+"""Section titles of a Vicon Nexus CSV export; only 'Trajectories' is read."""
+
+
+def _vicon_sections(rows: list[tuple[int, list[str]]]) -> dict[str, int]:
+    """Index in ``rows`` of each section title row (a row of one cell naming a section)."""
+    found: dict[str, int] = {}
+    for index, (_, cells) in enumerate(rows):
+        first = cells[0].strip() if cells else ""
+        if first in VICON_SECTIONS and not any(c.strip() for c in cells[1:]):
+            found.setdefault(first, index)
+    return found
+
+
+def _read_vicon_csv(path: Path) -> Recording:
+    """Read the 'Trajectories' section of a Vicon Nexus CSV export.
+
+    Layout of a section: its title, the rate line (Hz), the label row (``Subject:Marker`` at
+    the first column of each marker's group), the component row ``Frame,Sub Frame,X,Y,Z,...``
+    (a group may also hold derivatives such as ``X'``; only X, Y, Z are read), the units row
+    (``mm`` under every coordinate), then one row per frame up to a blank line, the next section
+    or the end. Empty cells are occluded samples. t = (Frame - 1) / rate.
+    """
+    rows = _csv_rows(_read_text(path))
+    first = rows[0][1][0].strip() if rows[0][1] else ""
+    if first == "Format Version":
+        raise DataError("this is an OptiTrack Motive CSV export, not a Vicon Nexus one; set the "
+                        "trial's format to optitrack_csv", field="format")
+    sections = _vicon_sections(rows)
+    if "Trajectories" not in sections:
+        found = ", ".join(sections) or "none"
+        raise DataError(f"no 'Trajectories' section (a line saying only 'Trajectories'); sections "
+                        f"found: {found}; export the trajectories from Nexus, or check the format",
+                        field="Trajectories")
+    start = sections["Trajectories"]
+    if start + 4 >= len(rows):
+        raise DataError("the 'Trajectories' section is cut: it needs a rate line, a label row, a "
+                        "component row and a units row", field="Trajectories")
+    rate_cells = rows[start + 1][1]
+    rate = _parse_rate(rate_cells[0].strip() if rate_cells else "", "rate")
+    label_row, axis_row, unit_row = (rows[start + k][1] for k in (2, 3, 4))
+    if len(axis_row) < 2 or axis_row[0].strip() != "Frame" or axis_row[1].strip() != "Sub Frame":
+        raise DataError(f"line {rows[start + 3][0]} must begin with 'Frame,Sub Frame' (the "
+                        f"component row of the Trajectories section)", field="Frame")
+    width = len(axis_row)
+    while width > 2 and not axis_row[width - 1].strip():
+        width -= 1
+    # group the coordinate columns by label: a label cell opens a group
+    groups: list[tuple[str, dict[str, int]]] = []
+    for j in range(2, width):
+        label = _cell(label_row, j)
+        if label:
+            groups.append((label, {}))
+        elif not groups:
+            raise DataError(f"column {j + 1} of the component row has no marker label above it",
+                            field="labels")
+        axis = axis_row[j].strip()
+        if axis in groups[-1][1]:
+            raise DataError(f"marker '{groups[-1][0]}' has two '{axis}' columns", field=groups[-1][0])
+        groups[-1][1][axis] = j
+    if not groups:
+        raise DataError("the Trajectories section names no markers", field="labels")
+    labels = [label for label, _ in groups]
+    _check_unique(labels, field="labels")
+    for label, axes in groups:
+        missing = [a for a in "XYZ" if a not in axes]
+        if missing:
+            raise DataError(f"marker '{label}' has no {'/'.join(missing)} column", field=label)
+    columns = [axes[a] for _, axes in groups for a in "XYZ"]
+    units_found = {_cell(unit_row, j) for j in columns}
+    if "" in units_found:
+        raise DataError(f"the units row (line {rows[start + 4][0]}) does not give a unit under "
+                        f"every coordinate; armocap never guesses units", field="units")
+    units_set = {_unit_from_name(u, _UNIT_NAMES, "units") for u in units_found}
+    if len(units_set) > 1:
+        raise DataError(f"the coordinates are in different units ({', '.join(sorted(units_found))})",
+                        field="units")
+    units = units_set.pop()
+
+    data_rows = []
+    for line, cells in rows[start + 5:]:
+        if not "".join(cells).strip():
+            break  # a blank line ends the section
+        data_rows.append((line, cells))
+    cells, lines = _data_block(data_rows, width, "Frame")
+    frames, sub_frames = _frame_and_time(cells, lines, "Frame", "Sub Frame")
+    bad = np.flatnonzero((frames != np.round(frames)) | (sub_frames != 0))
+    if bad.size:
+        row = int(bad[0])
+        field = "Frame" if frames[row] != round(frames[row]) else "Sub Frame"
+        raise DataError(f"line {lines[row]}: Frame must be a whole number and Sub Frame 0 in the "
+                        f"Trajectories section, got {frames[row]:g}, {sub_frames[row]:g}",
+                        field=field)
+    times = (frames - 1.0) / rate
+    _check_time_column(times, rate, lines, time_field="Frame", rate_field="rate")
+    names = [f"{lab} {a}" for lab in labels for a in "XYZ"]
+    fields = [lab for lab in labels for _ in range(3)]
+    values, empty, nan_text = _to_numbers(cells[:, columns], names, fields, lines,
+                                          np.asarray(columns) + 1)
+    xyz = _assemble_xyz(values, empty, nan_text, labels, lines, nan_is_gap=False)
+    xyz_m = xyz * LENGTH_UNITS[units]
+    _check_magnitude(xyz_m, labels, [f"line {line}" for line in lines])
+    subjects = sorted({lab.split(":", 1)[0] for lab in labels if ":" in lab})
+    meta: dict[str, Any] = {
+        "software": "Vicon Nexus CSV",
+        "sections": list(sections),
+        "subjects": subjects,
+        "first_file_frame": int(frames[0]),
+        "time_field": "Frame",
+    }
+    return Recording(
+        data=_tidy(times, labels, xyz_m),
+        rate=rate,
+        labels=tuple(labels),
+        path=path,
+        format="vicon_csv",
         source_units=units,
         meta=meta,
     )
@@ -1276,3 +1414,66 @@ def _read_c3d(path: Path) -> Recording:
         source_units=units,
         meta=meta,
     )
+
+
+# --------------------------------------------------------------------------------------------
+# Command line: what is in a file
+# --------------------------------------------------------------------------------------------
+
+
+def describe(recording: Recording) -> list[str]:
+    """Lines describing a recording: format, units, rate, duration, and each label's samples.
+
+    For each label: the samples missing, the times of its first and last sample (s from the
+    first sample of the file), so that a window and the labels for the config can be chosen.
+    """
+    times = recording.times()
+    t0 = float(times[0])
+    xyz = recording.positions(list(recording.labels))
+    present = ~np.isnan(xyz).any(axis=2)
+    software = recording.meta.get("software")
+    lines = [
+        f"file: {recording.path}",
+        f"format: {recording.format}" + (f" ({software})" if software else ""),
+        f"units: {recording.source_units} (read as metres)",
+        f"rate: {recording.rate:g} Hz, {recording.n_frames} frames, "
+        f"{float(times[-1]) - t0:.3f} s (the file's clock starts at {t0:g} s)",
+        f"labels ({len(recording.labels)}), with samples missing and the first and last sample "
+        f"present (s from the first sample):",
+    ]
+    width = max(len(label) for label in recording.labels)
+    for j, label in enumerate(recording.labels):
+        seen = np.flatnonzero(present[:, j])
+        span = (f"{times[seen[0]] - t0:8.3f} {times[seen[-1]] - t0:8.3f}" if seen.size
+                else "   never present")
+        lines.append(f"  {label:<{width}}  {recording.n_frames - seen.size:6d} missing  {span}")
+    bodies = recording.meta.get("rigid_bodies") or {}
+    for body, members in bodies.items():
+        lines.append(f"rigid body {body}: {', '.join(members) or '(no markers)'}")
+    return lines
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m armocap.readers FILE [--format F]``: print what a recording holds."""
+    import argparse
+    import sys
+
+    parser = argparse.ArgumentParser(
+        prog="python -m armocap.readers",
+        description="List the labels, units, rate and duration of a motion-capture recording "
+                    "(to fill in a trial's entry in the config).")
+    parser.add_argument("file", help="the recording (.csv, .c3d, .trc)")
+    parser.add_argument("--format", choices=FORMATS, default=None,
+                        help="the format, if the extension does not say it (vicon_csv always)")
+    args = parser.parse_args(argv)
+    try:
+        recording = read_recording(args.file, args.format)
+    except DataError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    print("\n".join(describe(recording)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -2,7 +2,8 @@
 
 They write the layouts :mod:`armocap.readers` reads, as real lab exports look:
 :func:`write_optitrack_csv` (OptiTrack Motive CSV, Format Version 1.2x), :func:`write_c3d`
-(integer or float C3D through ezc3d) and :func:`write_trc` (OpenSim TRC).
+(integer or float C3D through ezc3d), :func:`write_trc` (OpenSim TRC) and
+:func:`write_vicon_csv` (Vicon Nexus CSV).
 
 All take ``positions``: label -> array of shape (n_frames, 3) in metres, NaN for occluded
 samples (all three coordinates), and convert to ``units``. Files are written atomically: to a
@@ -376,6 +377,7 @@ def write_trc(
     *,
     units: str = "mm",
     rate: float,
+    style: str = "armocap",
 ) -> None:
     """Write an OpenSim TRC file (``PathFileType 4``, tab-separated).
 
@@ -383,6 +385,10 @@ def write_trc(
     NumMarkers Units OrigDataRate OrigDataStartFrame OrigNumFrames`` and its values, the line
     ``Frame# Time M1 (2 empty) M2 ...``, the line ``(2 empty) X1 Y1 Z1 X2 ...``, an empty line,
     then one row per frame (frame numbers from 1, 6 decimals, occluded samples as empty cells).
+
+    ``style='opensim'`` writes what OpenSim's own TRCFileAdapter writes instead: rates as given,
+    OrigDataStartFrame 0, three tabs after every marker name, a tab after every cell of the
+    X/Y/Z line and of the data rows, 17 significant digits and occluded samples as ``nan``.
 
     Parameters
     ----------
@@ -410,8 +416,98 @@ def write_trc(
         "\t".join(["", ""] + [f"{a}{i + 1}" for i in range(n_labels) for a in "XYZ"]),
         "",
     ]
-    lines.extend(_number_rows(np.arange(1, n_frames + 1), t, xyz.reshape(n_frames, -1), "\t"))
+    if style == "opensim":
+        lines = [
+            "\t".join(["PathFileType", "4", "(X/Y/Z)", str(path)]),
+            lines[1],
+            "\t".join([f"{rate:.17g}", f"{rate:.17g}", str(n_frames), str(n_labels), units,
+                       f"{rate:.17g}", "0", str(n_frames)]),
+            "".join(["Frame#\tTime\t"] + [f"{label}\t\t\t" for label in labels]),
+            "\t\t" + "".join(f"{a}{i + 1}\t" for i in range(n_labels) for a in "XYZ"),
+            "",
+        ]
+        for k in range(n_frames):
+            cells = [f"{k + 1}", f"{t[k]:.17g}"] + [f"{v:.17g}" for v in xyz[k].reshape(-1)]
+            lines.append("\t".join(cells) + "\t")
+    elif style == "armocap":
+        lines.extend(_number_rows(np.arange(1, n_frames + 1), t, xyz.reshape(n_frames, -1), "\t"))
+    else:
+        raise DataError(f"unknown TRC style '{style}' (armocap or opensim)", file=path,
+                        field="style")
     _write_text(path, "\n".join(lines) + "\n")
+
+
+# --------------------------------------------------------------------------------------------
+# Vicon Nexus CSV
+# --------------------------------------------------------------------------------------------
+
+
+def write_vicon_csv(
+    path: str | os.PathLike[str],
+    times: np.ndarray,
+    positions: Mapping[str, np.ndarray],
+    *,
+    units: str = "mm",
+    rate: float,
+    subject: str | None = "Subject",
+    first_frame: int = 1,
+    devices: bool = False,
+) -> None:
+    """Write a Vicon Nexus CSV export (a 'Trajectories' section).
+
+    Layout: ``Trajectories``, the rate line, the label row (``Subject:Marker`` over each X),
+    ``Frame,Sub Frame,X,Y,Z,...``, the units row, then one row per frame (Frame from
+    ``first_frame``, Sub Frame 0, 6 decimals, occluded samples as empty cells) and a blank line.
+
+    Parameters
+    ----------
+    path
+        Target file.
+    times
+        Shape (n_frames,), s, on the frame grid: Frame = first_frame + round((t - t_0) rate).
+    positions
+        label -> shape (n_frames, 3), m, NaN when occluded.
+    units
+        Length unit written: 'mm', 'cm' or 'm'.
+    rate
+        Frame rate, Hz.
+    subject
+        The subject name prefixed to every label (``Subject:label``), or None for none.
+    first_frame
+        Frame number of the first row.
+    devices
+        Also write a 'Devices' section first (one force plate at 10 samples per frame, zeros), as
+        exports with analog devices have.
+    """
+    path = Path(path)
+    t, labels, xyz = _validate(path, times, positions, units, rate)
+    n_frames, n_labels = xyz.shape[:2]
+    frames = first_frame + np.rint((t - t[0]) * rate).astype(np.int64)
+    if frames.size > 1 and np.any(np.diff(frames) <= 0):
+        raise DataError("times must lie on distinct frames of the rate", file=path, field="times")
+    lines: list[str] = []
+    if devices:
+        lines += [
+            "Devices",
+            f"{10 * rate:g}",
+            ",,Force Plate 1 - Force,,",
+            "Frame,Sub Frame,Fx,Fy,Fz",
+            ",,N,N,N",
+            *(f"{f},{s},0.000000,0.000000,0.000000" for f in frames.tolist() for s in range(10)),
+            "",
+        ]
+    names = [f"{subject}:{label}" if subject else label for label in labels]
+    lines += [
+        "Trajectories",
+        f"{rate:g}",
+        ",".join(["", ""] + [cell for name in names for cell in (_csv_cell(name), "", "")]),
+        ",".join(["Frame", "Sub Frame"] + ["X", "Y", "Z"] * n_labels),
+        ",".join(["", ""] + [units] * (3 * n_labels)),
+    ]
+    template = ",".join(["%d", "0"] + ["%.6f"] * (3 * n_labels))
+    lines += [(template % (f, *row)).replace("nan", "")
+              for f, row in zip(frames.tolist(), xyz.reshape(n_frames, -1).tolist())]
+    _write_text(path, "\n".join(lines) + "\n\n")
 
 
 # --------------------------------------------------------------------------------------------
