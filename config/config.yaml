@@ -19,6 +19,7 @@ trials:
       wr_pi: RWristPinky
       hand: Hand
     shoulder: ["Shoulder:Marker1", "Shoulder:Marker2", "Shoulder:Marker3"]
+    shoulder_max_motion: 0.05   # m; the model's shoulder is fixed: more motion in the window is an error
     vertical: +y
     subject: {height: 1.76, mass: 75.0}
     hand_offset: [0.0, 0.0, 0.0]

@@ -121,6 +121,14 @@ properties:
           type: array
           items: {$ref: "#/definitions/label"}
           minItems: 1
+        shoulder_max_motion:
+          description: >
+            the model's shoulder is fixed in space (as in the paper): the largest distance (m) the
+            shoulder labels' centroid may move from its first-frame position within the window
+            before personalisation stops; null skips the check
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          default: 0.05
         vertical:
           description: the lab's up axis (gravity points the other way)
           type: string

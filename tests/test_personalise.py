@@ -98,3 +98,32 @@ def test_marker_missing_in_frame0_is_refused() -> None:
     with pytest.raises(DataError, match="missing in frame 0") as err:
         personalise(clean, trial())
     assert err.value.field == "markers.wr_pi"
+
+
+def _moving_shoulder(ref: ArmModel, drift_m: float) -> pd.DataFrame:
+    """Twenty frames whose shoulder centroid drifts linearly by ``drift_m`` (m) along x."""
+    one = clean_row_from(ref)
+    rows = pd.concat([one] * 20, ignore_index=True)
+    rows["t"] = 0.2 + 0.01 * np.arange(20)
+    rows["shoulder_x"] = rows["shoulder_x"] + np.linspace(0.0, drift_m, 20)
+    return rows
+
+
+def test_a_moving_shoulder_is_refused_with_where_and_how_much() -> None:
+    ref = make_arm_model()
+    with pytest.raises(DataError) as err:
+        personalise(_moving_shoulder(ref, 0.12), trial())
+    msg = str(err.value)
+    assert err.value.trial == "p1" and err.value.file == "rec.csv"
+    assert err.value.field == "trials.p1.shoulder_max_motion"
+    assert "moves 120 mm" in msg and "frame 19" in msg and "limit is 50 mm" in msg
+
+
+def test_shoulder_motion_within_the_limit_or_unchecked_is_recorded() -> None:
+    ref = make_arm_model()
+    model = personalise(_moving_shoulder(ref, 0.03), trial())
+    assert model.info["shoulder_motion_max_m"] == pytest.approx(0.03, abs=1e-12)
+    unchecked = TrialConfig(**{**trial().__dict__, "shoulder_max_motion": None})
+    model = personalise(_moving_shoulder(ref, 0.30), unchecked)  # the user's choice, on record
+    assert model.info["shoulder_motion_max_m"] == pytest.approx(0.30, abs=1e-12)
+    assert model.info["shoulder_max_motion_m"] is None

@@ -229,6 +229,7 @@ class TrialConfig:
     format: str | None = None
     hand_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     truth: Path | None = None
+    shoulder_max_motion: float | None = 0.05
 
     @classmethod
     def from_dict(cls, name: str, d: Mapping[str, Any], root: str | Path = ".") -> "TrialConfig":
@@ -258,6 +259,8 @@ class TrialConfig:
                 format=d.get("format"),
                 hand_offset=tuple(float(x) for x in d.get("hand_offset", (0.0, 0.0, 0.0))),  # type: ignore[arg-type]
                 truth=resolve(d["truth"]) if d.get("truth") else None,
+                shoulder_max_motion=(None if d.get("shoulder_max_motion", 0.05) is None
+                                     else float(d.get("shoulder_max_motion", 0.05))),
             )
         except KeyError as exc:
             raise ConfigError(f"missing key {exc}", trial=name, field=f"trials.{name}.{exc.args[0]}") from exc

@@ -109,6 +109,36 @@ def _check_plausible(name: str, length: float, height: float, trial: TrialConfig
         )
 
 
+def shoulder_motion(clean: pd.DataFrame, shoulder: np.ndarray, trial: TrialConfig) -> float:
+    """Largest distance (m) of the shoulder labels' centroid from ``shoulder`` within the window.
+
+    The model's shoulder is a fixed point in space; a recording whose shoulder moves (a trunk
+    that leans, a marker on the humerus instead of the acromion) cannot be fitted by it, and the
+    motion would be absorbed into the arm's angles.  Beyond ``trial.shoulder_max_motion`` this is
+    an error that says where and by how much.
+    """
+    track = clean[["shoulder_x", "shoulder_y", "shoulder_z"]].to_numpy(dtype=float)
+    dist = np.linalg.norm(track - shoulder, axis=1)
+    if not np.isfinite(dist).any():
+        return float("nan")
+    k = int(np.nanargmax(dist))
+    worst = float(dist[k])
+    limit = trial.shoulder_max_motion
+    if limit is not None and worst > limit:
+        raise DataError(
+            f"the shoulder moves {1000 * worst:.0f} mm from its first position within the window "
+            f"(largest at frame {k}, t = {clean['t'].iloc[k]:.3f} s); the model's shoulder is fixed in "
+            f"space and the limit is {1000 * limit:.0f} mm. Choose shoulder labels on the acromion or "
+            "thorax of a seated subject, a window in which the trunk is still, or raise "
+            f"trials.{trial.name}.shoulder_max_motion (null: no check) knowing that the arm's angles "
+            "will absorb the motion",
+            trial=trial.name,
+            file=str(trial.file),
+            field=f"trials.{trial.name}.shoulder_max_motion",
+        )
+    return worst
+
+
 def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> ArmModel:
     """Build the personalised model from one frame of the clean table (default: the first).
 
@@ -133,6 +163,7 @@ def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> A
 
     p = {m: point(m) for m in (*MODEL_MARKERS, "shoulder")}
     shoulder = p["shoulder"]
+    motion = shoulder_motion(clean, shoulder, trial)
     elbow = 0.5 * (p["el_in"] + p["el_out"])
     wrist = 0.5 * (p["wr_th"] + p["wr_pi"])
     l_upper = float(np.linalg.norm(elbow - shoulder))
@@ -153,6 +184,8 @@ def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> A
         "t0": float(row["t"]),
         "subject": {"height_m": trial.height, "mass_kg": trial.mass},
         "joint_centres_frame0": {"shoulder": shoulder, "elbow": elbow, "wrist": wrist},
+        "shoulder_motion_max_m": motion,
+        "shoulder_max_motion_m": trial.shoulder_max_motion,
         "segment_lengths_m": {"upper_arm": l_upper, "forearm": l_fore, "hand": l_hand},
         "expected_lengths_m": {k: v * trial.height for k, v in EXPECTED_LENGTH_RATIO.items()},
         "elbow_breadth_m": elbow_breadth,
