@@ -359,9 +359,9 @@ def _swap_error(events: list[SwapEvent], positions: dict[str, np.ndarray], label
         "shoulder" if m.startswith("shoulder") else f"markers.{m}" for m in (e.a, e.b))
     return DataError(
         f"marker swap suspected at {where}: {what}; the largest displacements in that step are "
-        f"{moves}{more}. Two labels probably exchanged places: fix the labelling in the capture "
-        f"software, choose a window without it, or, if the motion is real, raise "
-        f"cleaning.swap_jump / cleaning.swap_turn (swap_jump: null turns the check off)",
+        f"{moves}{more}. Two labels probably exchanged places (or a sample is damaged): fix the "
+        f"labelling in the capture software, choose a window without it, or, if the motion is "
+        f"real, raise cleaning.swap_jump / cleaning.swap_turn (swap_jump: null turns the check off)",
         trial=trial.name,
         file=trial.file,
         field=fields,

@@ -1227,6 +1227,12 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
 _C3DParameters = dict[tuple[int, str], tuple[int, tuple[int, ...], int]]
 
 
+def _printable(text: str, limit: int = 40) -> str:
+    """``text`` for a message: non-printable characters as '?', at most ``limit`` characters."""
+    shown = "".join(c if c.isascii() and c.isprintable() else "?" for c in text)
+    return shown if len(shown) <= limit else shown[: limit - 3] + "..."
+
+
 def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DParameters]:
     """Walk the group and parameter records from ``position``; all must lie before ``end``.
 
@@ -1253,7 +1259,7 @@ def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DP
         name_end = position + 2 + abs(n_chars)
         name = raw[position + 2: min(name_end, end)].decode("latin-1")
         group = groups.get(abs(record_id), f"group {abs(record_id)}")
-        where = name if record_id < 0 else f"{group}:{name}"
+        where = _printable(name if record_id < 0 else f"{group}:{name}")
         if record_id == 0:
             raise DataError(f"parameter record '{name}' has group id 0; the parameter section "
                             f"is damaged", field="C3D parameters")
