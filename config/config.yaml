@@ -29,8 +29,9 @@ cleaning:
   max_gap: 0.10        # s; a longer gap inside the window is an error
   # marker swap check on pairs of markers on one segment (epicondyles; olecranon and styloids;
   # shoulder labels): an error names the labels and frames where their distance jumps by more
-  # than swap_jump from one sample to the next, or their direction turns by more than swap_turn
-  swap_jump: 0.02      # m per sample (the shipped trial: at most 2.1 mm); null turns it off
+  # than swap_jump (a fraction of the distance) from one sample to the next, or their direction
+  # turns by more than swap_turn
+  swap_jump: 0.2       # per sample (the shipped trial: at most 0.021); null turns it off
   swap_turn: 135       # degrees per sample (the shipped trial: at most 3.6)
   lowpass:
     enabled: false     # the paper used raw positions

@@ -24,14 +24,15 @@ definitions:
         default: 0.1
       swap_jump:
         description: >
-          marker swap check: largest change (m) of the distance between two markers on one
-          segment (epicondyles; olecranon and styloids; shoulder labels) from one sample to the
-          next; a larger jump inside the window is an error naming the labels and the frames.
-          Soft-tissue artefacts change these distances smoothly (the shipped trial: at most 2.1 mm
-          per sample). null turns the check off
+          marker swap check: largest change of the distance between two markers on one segment
+          (epicondyles; olecranon and styloids; shoulder labels) from one sample to the next, as
+          a fraction of the shorter of the two distances (0.2 = 20 %); a larger jump inside the window
+          is an error naming the labels and the frames. Soft-tissue artefacts change these
+          distances smoothly (the shipped trial: at most 2.1 % per sample). null turns the check
+          off
         type: [number, "null"]
         exclusiveMinimum: 0
-        default: 0.02
+        default: 0.2
       swap_turn:
         description: >
           marker swap check: largest turn (degrees) of the direction between two markers on one

@@ -206,15 +206,17 @@ def shipped_positions() -> tuple[np.ndarray, dict[str, np.ndarray]]:
 def test_shipped_trial_does_not_trip_the_swap_check() -> None:
     """Soft-tissue artefact up to 12 mm, noise 0.3 mm, 100 Hz: far below the defaults."""
     settings = shipped_settings()
-    assert settings.swap_jump == 0.02 and settings.swap_turn == 135.0
+    assert settings.swap_jump == 0.2 and settings.swap_turn == 135.0
     _, report = clean_trial(shipped_trial(), settings)
     check = report.swap_check
     assert set(check) >= {"el_in-el_out", "el_tip-wr_th", "el_tip-wr_pi", "wr_th-wr_pi"}
     assert len(check) == 4 + 3  # and the three pairs of shoulder labels
     jumps = [v["max_distance_jump_m"] for v in check.values()]
+    relative = [v["max_relative_jump"] for v in check.values()]
     turns = [v["max_turn_deg"] for v in check.values()]
-    # measured 2.11 mm and 3.6 degrees per sample: a margin of 9 and 37 to the thresholds
-    assert max(jumps) < 0.0025 and max(turns) < 4.0, check
+    # measured 2.11 mm = 2.1 % of the styloid distance and 3.6 degrees per sample: a margin of
+    # 9 and 37 to the thresholds
+    assert max(jumps) < 0.0025 and max(relative) < 0.025 and max(turns) < 4.0, check
 
 
 def swapped_file(tmp_path: Path, a: str, b: str, frames: slice) -> Path:
@@ -260,9 +262,24 @@ def test_swap_check_can_be_turned_off_and_its_threshold_is_the_config_key(tmp_pa
     table, report = clean_trial(shipped_trial(path), CleaningSettings(swap_jump=None))
     assert len(table) == 50
     assert report.swap_check["el_in-el_out"]["max_distance_jump_m"] > 0.1
+    assert report.swap_check["el_in-el_out"]["max_relative_jump"] > 1.0
     # a threshold just below the shipped trial's largest jump trips it
-    with pytest.raises(DataError, match="cleaning.swap_jump = 2 mm"):
-        clean_trial(shipped_trial(), CleaningSettings(swap_jump=0.002))
+    with pytest.raises(DataError, match="cleaning.swap_jump = 2 %"):
+        clean_trial(shipped_trial(), CleaningSettings(swap_jump=0.02))
+
+
+def test_swap_check_does_not_depend_on_the_length_unit(tmp_path) -> None:
+    """Millimetres declared as metres must reach personalisation, which names the unit."""
+    t, positions = shipped_positions()
+    path = tmp_path / "mm_as_m.csv"
+    write_optitrack_csv(path, t, {k: 1000 * v for k, v in positions.items()}, units="m",
+                        rate=100.0)
+    table, report = clean_trial(shipped_trial(path), shipped_settings())
+    reference, expected = clean_trial(shipped_trial(), shipped_settings())
+    for pair, values in report.swap_check.items():
+        assert values["max_relative_jump"] == pytest.approx(
+            expected.swap_check[pair]["max_relative_jump"], rel=1e-3)
+    assert table["el_in_x"].iloc[0] == pytest.approx(1000 * reference["el_in_x"].iloc[0])
 
 
 def test_label_behind_a_subject_prefix_is_matched_and_reported(tmp_path) -> None:

@@ -33,7 +33,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
     assert config["cleaning"] == {
         "gap_fill": "cubic",
         "max_gap": 0.1,
-        "swap_jump": 0.02,
+        "swap_jump": 0.2,
         "swap_turn": 135,
         "lowpass": {"enabled": False, "cutoff_hz": 6.0, "order": 4},
     }

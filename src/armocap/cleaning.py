@@ -123,11 +123,11 @@ class CleaningReport:
                 f"({g.n_frames} samples, {g.t_first:.3f}-{g.t_last:.3f} s): {g.action}"
             )
         if self.swap_check:
-            jump_pair, jump = max(((p, v["max_distance_jump_m"]) for p, v in self.swap_check.items()),
+            jump_pair, jump = max(((p, v["max_relative_jump"]) for p, v in self.swap_check.items()),
                                   key=lambda item: np.nan_to_num(item[1], nan=-1.0))
             turn_pair, turn = max(((p, v["max_turn_deg"]) for p, v in self.swap_check.items()),
                                   key=lambda item: np.nan_to_num(item[1], nan=-1.0))
-            out.append(f"swap check: largest within-segment distance jump {1000 * jump:.2f} mm "
+            out.append(f"swap check: largest within-segment distance jump {100 * jump:.2f} % "
                        f"({jump_pair}), largest turn {turn:.1f} degrees ({turn_pair}) per sample")
         out.append(f"low-pass: {self.lowpass}")
         out.append(f"shoulder centre spread over the window (max distance from its mean): {1000 * self.shoulder_spread_m:.2f} mm")
@@ -281,9 +281,10 @@ def check_marker_swaps(
     Soft-tissue artefacts make the distance between two markers on one segment drift smoothly
     and its direction turn with the segment; two labels that exchange places make the distance
     jump (markers of different segments or at different distances) or the direction reverse
-    (the two markers of one pair). The jump is measured per sample: across a gap of m samples
-    the distance may change by m times ``swap_jump``; the turn is measured between adjacent
-    samples only.
+    (the two markers of one pair). The jump is measured relative to the shorter of the two
+    distances, so that it does not depend on the length unit (a wrong unit is for
+    personalisation to name), and per sample: across a gap of m samples the distance may
+    change by m times ``swap_jump``; the turn is measured between adjacent samples only.
 
     Parameters
     ----------
@@ -296,14 +297,15 @@ def check_marker_swaps(
     first_w, last_w
         The window's frames (inclusive).
     settings
-        ``swap_jump`` (m) and ``swap_turn`` (degrees).
+        ``swap_jump`` (fraction of the distance) and ``swap_turn`` (degrees).
 
     Returns
     -------
     events
         Steps beyond a threshold, in frame order (empty if ``swap_jump`` is None).
     largest
-        ``'<a>-<b>'`` -> ``{'max_distance_jump_m', 'max_turn_deg'}`` over the window.
+        ``'<a>-<b>'`` -> ``{'max_distance_jump_m', 'max_relative_jump', 'max_turn_deg'}`` over
+        the window (per sample; NaN without two samples).
     """
     frames = np.arange(first_w, last_w + 1)
     events: list[SwapEvent] = []
@@ -312,13 +314,18 @@ def check_marker_swaps(
         first, second, before, after, turn = _pair_steps(
             positions[a][first_w: last_w + 1], positions[b][first_w: last_w + 1], frames)
         jump = np.abs(after - before) / (second - first)  # per sample, also across a gap
+        with np.errstate(invalid="ignore", divide="ignore"):
+            relative = jump / np.minimum(before, after)
         largest[f"{a}-{b}"] = {
             "max_distance_jump_m": float(jump.max()) if jump.size else float("nan"),
+            "max_relative_jump": float(relative.max()) if jump.size else float("nan"),
             "max_turn_deg": float(np.nanmax(turn)) if np.isfinite(turn).any() else float("nan"),
         }
         if settings.swap_jump is None:
             continue
-        for k in np.flatnonzero(jump > settings.swap_jump):
+        with np.errstate(invalid="ignore"):
+            jumped = np.flatnonzero(relative > settings.swap_jump)
+        for k in jumped:
             events.append(SwapEvent(a, b, segment, int(first[k]), int(second[k]), "jump",
                                     float(before[k]), float(after[k])))
         with np.errstate(invalid="ignore"):
@@ -339,9 +346,11 @@ def _swap_error(events: list[SwapEvent], positions: dict[str, np.ndarray], label
     if e.kind == "jump":
         steps = e.next_frame - e.frame
         over = f" over {steps} samples" if steps > 1 else ""
+        share = abs(e.after - e.before) / steps / min(e.before, e.after)
         what = (f"the distance between {name[e.a]} and {name[e.b]}, two markers on the {e.segment}, "
-                f"jumps from {1000 * e.before:.1f} mm to {1000 * e.after:.1f} mm{over} (more than "
-                f"cleaning.swap_jump = {1000 * settings.swap_jump:g} mm per sample)")  # type: ignore[operator]
+                f"jumps from {1000 * e.before:.1f} mm to {1000 * e.after:.1f} mm{over}, by "
+                f"{100 * share:.0f} % of the shorter per sample (more than cleaning.swap_jump = "
+                f"{100 * settings.swap_jump:g} %)")  # type: ignore[operator]
     else:
         what = (f"the direction from {name[e.a]} to {name[e.b]}, two markers on the {e.segment}, "
                 f"turns by {e.after:.1f} degrees in one sample (more than cleaning.swap_turn = "

@@ -177,9 +177,10 @@ class CleaningSettings:
     max_gap
         Longest fillable gap (s); a longer gap inside the window is an error.
     swap_jump
-        Largest change (m) of the distance between two markers on one segment from one sample
-        to the next; a larger jump inside the window is reported as a marker swap. None turns
-        the swap check off.
+        Largest change of the distance between two markers on one segment from one sample to
+        the next, as a fraction of the shorter of the two distances (scale-free, so a wrong
+        length unit is left to personalisation to name); a larger jump inside the window is
+        reported as a marker swap. None turns the swap check off.
     swap_turn
         Largest turn (degrees) of the direction between two markers on one segment from one
         sample to the next; a larger turn (two labels exchanged on one segment reverse it) is
@@ -190,14 +191,14 @@ class CleaningSettings:
 
     gap_fill: str = "cubic"
     max_gap: float = 0.1
-    swap_jump: float | None = 0.02
+    swap_jump: float | None = 0.2
     swap_turn: float = 135.0
     lowpass: LowpassSettings = field(default_factory=LowpassSettings)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "CleaningSettings":
         lp = d.get("lowpass", {}) or {}
-        swap_jump = d.get("swap_jump", 0.02)
+        swap_jump = d.get("swap_jump", 0.2)
         return cls(
             gap_fill=str(d.get("gap_fill", "cubic")),
             max_gap=float(d.get("max_gap", 0.1)),
