@@ -5,7 +5,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from workflow_util import edit_config, result_files, scratch_project, snakemake
+from armocap.writers import write_optitrack_csv
+from workflow_util import ROOT, edit_config, result_files, scratch_project, snakemake
 
 pytestmark = pytest.mark.slow
 
@@ -60,3 +61,71 @@ def test_bad_input_stops_with_a_named_error_and_no_output(tmp_path, edit, words)
         assert w in out, (w, out[-3000:])
     produced = [p for p in result_files(project) if "/logs/" not in str(p) and "/benchmarks/" not in str(p)]
     assert produced == [], produced
+
+
+def _shipped():
+    from armocap.readers import read_recording
+
+    recording = read_recording(ROOT / "data/raw/steering_quarter_turn.csv")
+    return recording.times(), {lab: recording.positions([lab])[:, 0] for lab in recording.labels}
+
+
+def _text_in_a_cell(path):
+    lines = (ROOT / "data/raw/steering_quarter_turn.csv").read_text().splitlines()
+    cells = lines[40].split(",")
+    cells[-7] = "12.3.4"  # RElbowTip Z of file line 41
+    lines[40] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _swapped(path):
+    t, positions = _shipped()
+    a, b = positions["RElbowIn"].copy(), positions["RElbowOut"].copy()
+    positions["RElbowIn"][40:], positions["RElbowOut"][40:] = b[40:], a[40:]
+    write_optitrack_csv(path, t, positions, rate=100.0)
+
+
+def _two_subjects(path):
+    t, positions = _shipped()
+    x = positions.pop("RWristPinky")
+    write_optitrack_csv(path, t, {**positions, "SubjA:RWristPinky": x, "SubjB:RWristPinky": x + 0.3},
+                        rate=100.0)
+
+
+def _mm_as_m(path):
+    t, positions = _shipped()
+    write_optitrack_csv(path, t, {k: 1000 * v for k, v in positions.items()}, units="m",
+                        rate=100.0)
+
+
+@pytest.mark.parametrize(
+    ("make", "target", "words"),
+    [
+        (_text_in_a_cell, "sta_distances.tsv",
+         ["field 'RElbowTip'", "'12.3.4' in column 'RElbowTip Z'", "line 41", "is not a number"]),
+        (_swapped, "sta_distances.tsv",
+         ["field 'markers.el_in, markers.el_out'", "marker swap suspected at frames 39-40",
+          "('RElbowIn')", "('RElbowOut')", "cleaning.swap_turn"]),
+        (_two_subjects, "sta_distances.tsv",
+         ["field 'markers.wr_pi'", "'SubjA:RWristPinky' and 'SubjB:RWristPinky'", "ambiguous"]),
+        (_mm_as_m, "model.json",
+         ["field 'shoulder, markers.el_in, markers.el_out'", "implausible upper arm length",
+          "millimetres declared as metres"]),
+    ],
+    ids=["text_in_a_cell", "marker_swap", "two_subjects", "mm_declared_as_m"],
+)
+def test_bad_recording_stops_with_a_named_error_and_no_output(tmp_path, make, target, words) -> None:
+    project = scratch_project(tmp_path / "p")
+    make(project / "data/raw/bad.csv")
+    edit_config(project, lambda c: c["trials"]["steering"].update(file="data/raw/bad.csv"))
+    run = snakemake(project, "-j2", f"results/steering/{target}")
+    assert run.returncode != 0
+    out = run.stdout + run.stderr
+    for w in ["trial 'steering'", "data/raw/bad.csv", *words]:
+        assert w in out, (w, out[-3000:])
+    produced = [p.relative_to(project).as_posix() for p in result_files(project)
+                if "/logs/" not in str(p) and "/benchmarks/" not in str(p)]
+    if target == "model.json":  # cleaning succeeded: only its own outputs are there
+        assert produced == ["results/steering/cleaning.json", "results/steering/markers_clean.tsv"]
+    else:
+        assert produced == [], produced
