@@ -290,7 +290,8 @@ def test_label_behind_a_subject_prefix_is_matched_and_reported(tmp_path) -> None
     write_optitrack_csv(path, t, prefixed, rate=100.0)
     table, report = clean_trial(shipped_trial(path), shipped_settings())
     assert report.labels["el_in"] == "Subj01:RElbowIn" and report.labels["hand"] == "Hand"
-    assert "el_in: label 'RElbowIn' is the file's 'Subj01:RElbowIn'" in report.notes
+    assert ("labels matched behind the prefix 'Subj01:': RElbowIn, RElbowOut, RElbowTip, "
+            "RWristThumb, RWristPinky" in report.notes)
     reference, _ = clean_trial(shipped_trial(), shipped_settings())
     pd.testing.assert_frame_equal(table, reference)
 

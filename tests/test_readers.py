@@ -652,6 +652,9 @@ def test_command_line_lists_labels_units_rate_and_gaps(tmp_path, capsys):
     # el_out misses frames 10-13, hand 55-59 (its last sample present is at 0.54 s)
     assert "el_out       4 missing     0.000    0.590" in out
     assert "hand         5 missing     0.000    0.540" in out
+    # the median position (m, 3 decimals), e.g. to tell the vertical axis
+    hand = positions["hand"][~np.isnan(positions["hand"]).any(axis=1)]
+    assert " ".join(f"{v:7.3f}" for v in np.median(hand, axis=0)) in out
     lines = describe(read_recording(tmp_path / "lab.c3d"))
     assert len(lines) == 5 + len(LABELS)
     (tmp_path / "bad.trc").write_text("nothing\n")

@@ -385,10 +385,10 @@ def _resolve_labels(rec: Recording, trial: TrialConfig) -> tuple[dict[str, str],
     resolved
         name (model marker or ``shoulder[i]``) -> the file's label.
     notes
-        One line per label matched through a subject or asset prefix.
+        One line per subject or asset prefix through which labels were matched.
     """
     resolved: dict[str, str] = {}
-    notes: list[str] = []
+    by_prefix: dict[str, list[str]] = {}
     entries = [*((m, trial.markers[m]) for m in MODEL_MARKERS),
                *((f"shoulder[{i}]", s) for i, s in enumerate(trial.shoulder))]
     for name, label in entries:
@@ -401,12 +401,14 @@ def _resolve_labels(rec: Recording, trial: TrialConfig) -> tuple[dict[str, str],
         if len(matches) > 1:
             raise DataError(ambiguous_label_message(label, matches), **context)
         if matches[0] != label:
-            notes.append(f"{name}: label '{label}' is the file's '{matches[0]}'")
+            by_prefix.setdefault(matches[0][: -len(label)], []).append(label)
         for other, taken in resolved.items():
             if taken == matches[0] and not (other.startswith("shoulder") and name.startswith("shoulder")):
                 raise DataError(f"label '{label}' names the file's '{taken}', which is already "
                                 f"{other}; every model marker needs its own label", **context)
         resolved[name] = matches[0]
+    notes = [f"labels matched behind the prefix '{prefix}': {', '.join(found)}"
+             for prefix, found in by_prefix.items()]
     return resolved, notes
 
 

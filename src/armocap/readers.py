@@ -1431,7 +1431,8 @@ def describe(recording: Recording) -> list[str]:
     """Lines describing a recording: format, units, rate, duration, and each label's samples.
 
     For each label: the samples missing, the times of its first and last sample (s from the
-    first sample of the file), so that a window and the labels for the config can be chosen.
+    first sample of the file) and its median position (m), so that the labels, the window and
+    the vertical axis (the coordinate in which the shoulder is highest) can be chosen.
     """
     times = recording.times()
     t0 = float(times[0])
@@ -1444,14 +1445,18 @@ def describe(recording: Recording) -> list[str]:
         f"units: {recording.source_units} (read as metres)",
         f"rate: {recording.rate:g} Hz, {recording.n_frames} frames, "
         f"{float(times[-1]) - t0:.3f} s (the file's clock starts at {t0:g} s)",
-        f"labels ({len(recording.labels)}), with samples missing and the first and last sample "
-        f"present (s from the first sample):",
+        f"labels ({len(recording.labels)}): samples missing, first and last sample present (s "
+        f"from the first sample), median x y z (m):",
     ]
     width = max(len(label) for label in recording.labels)
     for j, label in enumerate(recording.labels):
         seen = np.flatnonzero(present[:, j])
-        span = (f"{times[seen[0]] - t0:8.3f} {times[seen[-1]] - t0:8.3f}" if seen.size
-                else "   never present")
+        if seen.size:
+            median = np.median(xyz[seen, j], axis=0)
+            span = (f"{times[seen[0]] - t0:8.3f} {times[seen[-1]] - t0:8.3f}  "
+                    f"{median[0]:7.3f} {median[1]:7.3f} {median[2]:7.3f}")
+        else:
+            span = "   never present"
         lines.append(f"  {label:<{width}}  {recording.n_frames - seen.size:6d} missing  {span}")
     bodies = recording.meta.get("rigid_bodies") or {}
     for body, members in bodies.items():
