@@ -98,3 +98,14 @@ def test_marker_missing_in_frame0_is_refused() -> None:
     with pytest.raises(DataError, match="missing in frame 0") as err:
         personalise(clean, trial())
     assert err.value.field == "markers.wr_pi"
+
+
+def test_degenerate_geometry_names_trial_file_and_the_markers() -> None:
+    """Two labels on one marker in frame 0 leave the elbow axis undefined."""
+    clean = clean_row_from(make_arm_model())
+    for a in "xyz":
+        clean.loc[0, f"el_out_{a}"] = clean.loc[0, f"el_in_{a}"]
+    with pytest.raises(DataError, match="elbow axis has zero length in frame 0") as err:
+        personalise(clean, trial())
+    assert err.value.field == "markers.el_in, markers.el_out"
+    assert "trial 'p1'" in str(err.value) and "rec.csv" in str(err.value)

@@ -77,6 +77,17 @@ EXPECTED_LENGTH_RATIO = {"upper_arm": 0.186, "forearm": 0.146}
 LENGTH_RATIO_TOLERANCE = 0.45
 """Relative deviation from the expected ratio beyond which a length is called implausible."""
 
+GEOMETRY_FIELDS: dict[str, str] = {
+    "upper arm axis": "shoulder, markers.el_in, markers.el_out",
+    "forearm axis": "markers.el_in, markers.el_out, markers.wr_th, markers.wr_pi",
+    "hand axis": "markers.wr_th, markers.wr_pi, markers.hand",
+    "elbow axis": "markers.el_in, markers.el_out",
+    "elbow flexion axis": "markers.el_in, markers.el_out",
+    "wrist axis": "markers.wr_th, markers.wr_pi",
+    "wrist axis (hand)": "markers.wr_th, markers.wr_pi",
+}
+"""The config keys behind each axis the model is built from (for errors)."""
+
 
 def segment_inertia(table: SegmentTable, body_mass: float, length: float) -> SegmentInertia:
     """Mass, centre-of-mass fraction and principal moments (J1, J2, J3) about (d1, d2, d3).
@@ -166,20 +177,30 @@ def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> A
             "hand length scaled by height",
         },
     }
-    return from_geometry(
-        shoulder=shoulder,
-        elbow=elbow,
-        wrist=wrist,
-        hand_direction_point=p["hand"],
-        elbow_axis=p["el_out"] - p["el_in"],
-        wrist_axis=p["wr_th"] - p["wr_pi"],
-        hand_length=l_hand,
-        segments=segments,
-        radii=(0.5 * elbow_breadth, 0.5 * wrist_breadth),
-        hand_width=wrist_breadth,
-        hand_thickness=0.35 * wrist_breadth,
-        marker_positions={m: (BODY_OF_MARKER[m], p[m]) for m in MODEL_MARKERS},
-        gravity=trial.gravity(),
-        sources=(DE_LEVA_SOURCE, DRILLIS_SOURCE, "Gail et al., section 4.1 (personalisation from frame 0)"),
-        info=info,
-    )
+    try:
+        return from_geometry(
+            shoulder=shoulder,
+            elbow=elbow,
+            wrist=wrist,
+            hand_direction_point=p["hand"],
+            elbow_axis=p["el_out"] - p["el_in"],
+            wrist_axis=p["wr_th"] - p["wr_pi"],
+            hand_length=l_hand,
+            segments=segments,
+            radii=(0.5 * elbow_breadth, 0.5 * wrist_breadth),
+            hand_width=wrist_breadth,
+            hand_thickness=0.35 * wrist_breadth,
+            marker_positions={m: (BODY_OF_MARKER[m], p[m]) for m in MODEL_MARKERS},
+            gravity=trial.gravity(),
+            sources=(DE_LEVA_SOURCE, DRILLIS_SOURCE, "Gail et al., section 4.1 (personalisation from frame 0)"),
+            info=info,
+        )
+    except DataError as error:  # a zero-length axis: name the markers it is built from
+        what = error.field or ""
+        raise DataError(
+            f"{error.message} in frame {frame} (two markers at one point, or an axis along its "
+            f"segment): check the labels of these markers",
+            trial=trial.name,
+            file=str(trial.file),
+            field=GEOMETRY_FIELDS.get(what, what or None),
+        ) from error
