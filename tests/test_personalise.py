@@ -138,3 +138,14 @@ def test_shoulder_motion_within_the_limit_or_unchecked_is_recorded() -> None:
     model = personalise(_moving_shoulder(ref, 0.30), unchecked)  # the user's choice, on record
     assert model.info["shoulder_motion_max_m"] == pytest.approx(0.30, abs=1e-12)
     assert model.info["shoulder_max_motion_m"] is None
+
+
+def test_a_wrong_unit_is_named_before_the_shoulder_motion_it_inflates() -> None:
+    """Millimetres declared as metres: a shoulder sway of 1 mm reads as 1 m; the message must
+    name the unit, not the motion."""
+    ref = make_arm_model()
+    clean = pd.concat([clean_row_from(ref, scale=1000.0)] * 2, ignore_index=True)
+    clean.loc[1, "shoulder_x"] += 1.0  # 1 mm in the file, read as 1 m
+    with pytest.raises(DataError, match="millimetres declared as metres") as err:
+        personalise(clean, trial())
+    assert err.value.field == "shoulder, markers.el_in, markers.el_out"

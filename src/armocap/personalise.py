@@ -174,13 +174,14 @@ def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> A
 
     p = {m: point(m) for m in (*MODEL_MARKERS, "shoulder")}
     shoulder = p["shoulder"]
-    motion = shoulder_motion(clean, shoulder, trial)
     elbow = 0.5 * (p["el_in"] + p["el_out"])
     wrist = 0.5 * (p["wr_th"] + p["wr_pi"])
     l_upper = float(np.linalg.norm(elbow - shoulder))
     l_fore = float(np.linalg.norm(wrist - elbow))
+    # the lengths first: in a wrong length unit every motion looks 1000 times too large
     _check_plausible("upper_arm", l_upper, trial.height, trial, "shoulder, markers.el_in, markers.el_out")
     _check_plausible("forearm", l_fore, trial.height, trial, "markers.el_in, markers.el_out, markers.wr_th, markers.wr_pi")
+    motion = shoulder_motion(clean, shoulder, trial)
     elbow_breadth = float(np.linalg.norm(p["el_out"] - p["el_in"]))
     wrist_breadth = float(np.linalg.norm(p["wr_th"] - p["wr_pi"]))
     l_hand = DE_LEVA_MALE["hand"].length_m * trial.height / DE_LEVA_STATURE
