@@ -232,5 +232,6 @@ def test_a_rate_above_the_window_is_refused_by_the_solve() -> None:
     _check_rate(49, 49, "steering")
     for rate in (0, 50):
         with pytest.raises(ConfigError, match=f"rate n = {rate} is outside 1..49") as err:
-            _check_rate(rate, 49, "steering")
+            _check_rate(rate, 49, "steering", "results/steering/markers_clean.tsv")
         assert err.value.trial == "steering" and err.value.field == "grid.rates"
+        assert err.value.file == "results/steering/markers_clean.tsv" and "markers_clean.tsv" in str(err.value)

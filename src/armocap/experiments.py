@@ -45,6 +45,7 @@ class TrialData:
     times: np.ndarray  # (N+1,) s, the recording's clock
     mbar: np.ndarray  # (N+1, 6, 3) m, NaN where not measured
     ik_q: np.ndarray  # (N+1, 36)
+    source: str = ""  # the clean-marker file the window came from (named in errors)
 
     @property
     def n_steps(self) -> int:
@@ -73,14 +74,16 @@ def load_trial_data(model_path: str | Path, clean_path: str | Path, ik_path: str
         raise DataError(f"IK table has {n_ik} rows but the clean markers {len(times)}", trial=trial, file=str(ik_path))
     # h is rounded to 1e-9 s so that a recording's float time stamps give one reproducible step
     return TrialData(model=model, mech=build_mechanics(model, round(h, 9)), times=times,
-                     mbar=marker_array(clean), ik_q=np.column_stack([ik[c] for c in cols]))
+                     mbar=marker_array(clean), ik_q=np.column_stack([ik[c] for c in cols]), source=str(clean_path))
 
 
-def _check_rate(rate: int, n_steps: int, trial: str) -> None:
+def _check_rate(rate: int, n_steps: int, trial: str, file: str = "") -> None:
     if not 1 <= rate <= n_steps:
         raise ConfigError(
-            f"rate n = {rate} is outside 1..{n_steps} (the window has {n_steps + 1} samples)",
+            f"rate n = {rate} is outside 1..{n_steps} (the window has {n_steps + 1} samples): lower "
+            "grid.rates or lengthen the trial's window",
             trial=trial,
+            file=file or None,
             field="grid.rates",
         )
 
@@ -149,7 +152,7 @@ def solve_step(
     """One solve of the grid: ``objective`` with the ``init`` guess at measurement rate n."""
     if objective not in OBJECTIVES or objective == "marker_fit":
         raise ConfigError(f"unknown objective {objective!r}", trial=trial, field="grid.objectives")
-    _check_rate(rate, data.n_steps, trial)
+    _check_rate(rate, data.n_steps, trial, data.source)
     t0 = time.perf_counter()
     problem = build_problem(data.mech, data.n_steps, objective)
     guess = initial_guess(data.mech, data.model.q0, data.ik_q, rate, init)
