@@ -70,7 +70,13 @@ solver:
   max_iter: 1000        # per solve; hitting it is a failed solve
   max_wall_time: 60     # s per solve; hitting it is a failed solve
   ipopt: {tol: 1.0e-8, constr_viol_tol: 1.0e-10}   # solutions are re-checked: |g|, |eq. 2| <= ocp.check_tolerance
-  sqpmethod: {qpsol: osqp, convexify_strategy: eigen-clip}   # a sparse QP solver: dense qpOASES takes minutes here
+  sqpmethod:            # CasADi's options (passed through) and armocap's three (README, "Solvers")
+    qpsol: qrqp         # active set on the exact KKT system: the Hessian is indefinite, its reduced one is not
+    tol_pr: 1.0e-10     # sqpmethod's tolerances are absolute: |g| in the NLP's units
+    tol_du: 1.0e-6
+    eq5_multiplier_floor: 1.0   # curvature for feasible's QPs (its Lagrangian Hessian is ~0)
+    hessian_shift: 1.0e-8     # at reduced rates the left-out nodes have no curvature
+    lift_residual_sum: true     # eq. 5 through running sums: no dense row for qrqp's QR
 
 grid:
   objectives: [feasible, min_torque, min_torque_change]

@@ -265,9 +265,34 @@ properties:
         type: object
         default: {tol: 1.0e-8, constr_viol_tol: 1.0e-10}
       sqpmethod:
-        description: CasADi sqpmethod's own options, passed through (e.g. qpsol, convexify_strategy)
+        description: >-
+          CasADi sqpmethod's own options, passed through (e.g. qpsol, tol_pr, tol_du), and
+          armocap's three keys that shape its QPs (eq5_multiplier_floor, hessian_shift,
+          lift_residual_sum; see README, "Solvers")
         type: object
-        default: {qpsol: osqp, convexify_strategy: eigen-clip}
+        properties:
+          eq5_multiplier_floor:
+            description: >-
+              in the SQP's Hessian only, the eq. 5 multiplier is taken as at least this
+              (0: the exact Hessian); gives feasible's QPs the curvature they otherwise lack
+            type: number
+            minimum: 0
+          hessian_shift:
+            description: a multiple of the identity added to the SQP's Hessian (0 for none)
+            type: number
+            minimum: 0
+          lift_residual_sum:
+            description: >-
+              write eq. 5 through running sums (N extra variables) so that the QP's Jacobian has
+              no dense row; without it qrqp's QR factors fill in and every QP takes seconds
+            type: boolean
+        default:
+          qpsol: qrqp
+          tol_pr: 1.0e-10
+          tol_du: 1.0e-6
+          eq5_multiplier_floor: 1.0
+          hessian_shift: 1.0e-8
+          lift_residual_sum: true
     default: {}
   grid:
     description: the objective x initial guess x rate grid of solves (78 in the paper)

@@ -60,14 +60,18 @@ def solve(trial, objective, *, data="noisy", rate=1, init="linear", epsilon=None
                      solver=solver or SolverSettings())
 
 
-@pytest.mark.parametrize("objective", OBJECTIVES)
-def test_structured_derivatives_equal_automatic_differentiation(objective) -> None:
+@pytest.mark.parametrize(
+    "objective, lifted",
+    [(o, False) for o in OBJECTIVES] + [(o, True) for o in HARD_CONSTRAINT_OBJECTIVES],
+)
+def test_structured_derivatives_equal_automatic_differentiation(objective, lifted) -> None:
     """The hand-assembled Jacobian and Hessian equal CasADi's AD of the same NLP (round-off)."""
     model = make_arm_model()
     mech = build_mechanics(model, H)
     n = 4
-    problem = build_problem(mech, n, objective)
+    problem = build_problem(mech, n, objective, lift_residual_sum=lifted)
     lay = problem.layout
+    assert lay.n_sigma == (n if lifted else 0)
     rng = np.random.default_rng(3)
     x = rng.normal(0, 0.1, lay.n_x)
     x[lay.q_index().ravel()] = np.tile(model.q0, n) + rng.normal(0, 0.01, n * 36)
@@ -219,9 +223,75 @@ def test_missing_markers_are_left_out_of_the_sums(trial) -> None:
     assert r.marker_residual_sum == pytest.approx(float(np.nansum(res**2)), rel=1e-12)
 
 
-def test_sqpmethod_is_available_and_reports_a_status(trial) -> None:
-    sqp = SolverSettings(name="sqpmethod", max_iter=20, options={"qpsol": "osqp", "convexify_strategy": "eigen-clip"})
-    r = solve(trial, "min_torque_change", solver=sqp)
-    assert r.solver == "sqpmethod" and r.status in ("success", "failed") and r.return_status
-    if r.status == "success":
-        assert r.max_del_residual < 1e-8
+SQP = SolverSettings(name="sqpmethod", max_iter=100)  # armocap's sqpmethod defaults (qrqp, floor, shift, lifted)
+
+
+def test_lifted_residual_sum_is_the_same_problem(trial) -> None:
+    """eq. 5 through running sums (sqpmethod's form) gives IPOPT the same solution."""
+    mech, model = trial["mech"], trial["model"]
+    plain = solve(trial, "min_torque")
+    lifted_problem = build_problem(mech, N, "min_torque", lift_residual_sum=True)
+    guess = initial_guess(mech, model.q0, trial["ik_noisy"].q, 1, "linear")
+    lifted = run_solve(mech, lifted_problem, q0=model.q0, mbar=trial["noisy"], rate=1, init="linear", guess=guess,
+                       epsilon=plain.epsilon, settings=OCPSettings(u_bound=None), solver=SolverSettings())
+    assert lifted.status == "success", lifted.return_status
+    assert lifted.objective == pytest.approx(plain.objective, rel=1e-7)
+    assert np.abs(lifted.q - plain.q).max() < 1e-6 and np.abs(lifted.tau - plain.tau).max() < 1e-4
+    assert lifted.marker_residual_sum == pytest.approx(plain.marker_residual_sum, rel=1e-7)
+
+
+def test_sqp_hessian_is_exact_without_floor_and_shift(trial) -> None:
+    from armocap.solve import sqp_hessian
+
+    mech, model = trial["mech"], trial["model"]
+    rng = np.random.default_rng(5)
+    for lifted in (False, True):
+        problem = build_problem(mech, 4, "feasible", lift_residual_sum=lifted)
+        lay = problem.layout
+        x = rng.normal(0, 0.1, lay.n_x)
+        x[lay.q_index().ravel()] = np.tile(model.q0, 4) + rng.normal(0, 0.01, 4 * 36)
+        p = lay.pack_p(model.q0, rng.normal(0, 0.3, (5, 6, 3)), np.ones((5, 6)), 0.5)
+        lam = rng.normal(0, 1, lay.n_g("feasible"))
+        lam[lay.chain_rows()] = 0.3  # a running-sum multiplier of the wrong sign: floored
+        lam[-1] = -0.2  # an eq. 5 multiplier of the wrong sign: floored
+        upper = np.array(problem.hess_lag(x, p, 1.0, lam))
+        exact = upper + np.triu(upper, 1).T
+        np.testing.assert_allclose(np.array(sqp_hessian(problem, 0.0, 0.0)(x, p, 1.0, lam)), exact, atol=1e-12)
+        floored = lam.copy()
+        if lifted:
+            floored[lay.chain_rows()] = -1.0 * 2.0  # -floor / epsilon
+        else:
+            floored[-1] = 1.0
+        up_f = np.array(problem.hess_lag(x, p, 1.0, floored))
+        want = up_f + np.triu(up_f, 1).T + 1e-3 * np.eye(lay.n_x)
+        np.testing.assert_allclose(np.array(sqp_hessian(problem, 1.0, 1e-3)(x, p, 1.0, lam)), want, atol=1e-12)
+
+
+@pytest.mark.slow  # about 75 s: qrqp refactorises the KKT matrix at every active-set change
+def test_sqpmethod_solves_the_four_problems_at_full_rate(trial, n1_solutions) -> None:
+    """CasADi's sqpmethod (qrqp, exact Hessian with the eq. 5 floor) agrees with IPOPT."""
+    fit_ip = trial.setdefault("fit_noisy", solve(trial, "marker_fit"))
+    fit_sqp = solve(trial, "marker_fit", solver=SQP)
+    assert fit_sqp.status == "success", fit_sqp.return_status
+    assert fit_sqp.solver == "sqpmethod"
+    assert fit_sqp.objective == pytest.approx(fit_ip.objective, rel=1e-8)
+    for name, ref in n1_solutions.items():
+        r = solve(trial, name, solver=SQP)
+        assert r.max_g_violation < 1e-8 and r.max_del_residual < 1e-8, name
+        assert r.eq5_margin > -1e-7, name
+        if name != "min_torque_change":
+            assert r.status == "success", (name, r.return_status)
+        else:
+            # an objective of 4e6 here: sqpmethod's absolute tol_du (1e-6) is below the round-off
+            # of its gradient of the Lagrangian, so it stops on a vanishing step at IPOPT's
+            # solution, and that is recorded as it is: failed, in the solver's words
+            assert r.status == "failed" and r.return_status == "Search_Direction_Becomes_Too_Small"
+        if name != "feasible":  # feasible: any admissible point is optimal
+            assert r.objective == pytest.approx(ref.objective, rel=1e-6), name
+            assert np.abs(r.q - ref.q).max() < 1e-5, name
+
+
+def test_sqpmethod_stops_at_its_wall_time_budget(trial) -> None:
+    r = solve(trial, "min_torque_change", solver=SolverSettings(name="sqpmethod", max_iter=100, max_wall_time=1e-3))
+    assert r.status == "failed"
+    assert "wall-time budget" in r.return_status

@@ -154,7 +154,7 @@ def solve_step(
         raise ConfigError(f"unknown objective {objective!r}", trial=trial, field="grid.objectives")
     _check_rate(rate, data.n_steps, trial, data.source)
     t0 = time.perf_counter()
-    problem = build_problem(data.mech, data.n_steps, objective)
+    problem = build_problem(data.mech, data.n_steps, objective, lift_residual_sum=solver.lift_residual_sum)
     guess = initial_guess(data.mech, data.model.q0, data.ik_q, rate, init)
     build_s = time.perf_counter() - t0
     nodes = included_nodes(data.n_steps, rate)

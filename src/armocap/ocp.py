@@ -43,14 +43,16 @@ N_MARKERS = 6
 class Layout:
     """Index bookkeeping of the decision vector, the parameters and the constraints.
 
-    ``n`` is the number of steps N (nodes 0..N).
+    ``n`` is the number of steps N (nodes 0..N); ``n_sigma`` is N when the residual sum of eq. 5
+    is lifted into running sums sigma_1..sigma_N (see :func:`build_problem`), else 0.
     """
 
     n: int
+    n_sigma: int = 0
 
     @property
     def n_x(self) -> int:
-        return (2 * N_DOF + N_Q) * self.n
+        return (2 * N_DOF + N_Q) * self.n + self.n_sigma
 
     @property
     def n_p(self) -> int:
@@ -68,12 +70,25 @@ class Layout:
         """(N, 36) indices of q_1..q_N in x."""
         return 2 * N_DOF * self.n + np.arange(N_Q * self.n).reshape(self.n, N_Q)
 
-    def n_g(self, objective: str) -> int:
-        return (N_Q + N_DOF) * self.n + (1 if objective in HARD_CONSTRAINT_OBJECTIVES else 0)
+    def sigma_index(self) -> np.ndarray:
+        """(n_sigma,) indices of the running residual sums sigma_1..sigma_N in x (empty if not lifted)."""
+        return (2 * N_DOF + N_Q) * self.n + np.arange(self.n_sigma)
 
-    def pack_x(self, u: np.ndarray, tau: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Decision vector from u (N, 7), tau (N, 7), q_1..q_N (N, 36)."""
-        return np.concatenate([np.ravel(u), np.ravel(tau), np.ravel(q)])
+    def chain_rows(self) -> np.ndarray:
+        """(n_sigma,) rows of g of the running-sum constraints (empty if not lifted)."""
+        return (N_Q + N_DOF) * self.n + np.arange(self.n_sigma)
+
+    def n_g(self, objective: str) -> int:
+        return (N_Q + N_DOF) * self.n + self.n_sigma + (1 if objective in HARD_CONSTRAINT_OBJECTIVES else 0)
+
+    def pack_x(self, u: np.ndarray, tau: np.ndarray, q: np.ndarray, sigma: np.ndarray | None = None) -> np.ndarray:
+        """Decision vector from u (N, 7), tau (N, 7), q_1..q_N (N, 36) and, if lifted, sigma (N,)."""
+        parts = [np.ravel(u), np.ravel(tau), np.ravel(q)]
+        if self.n_sigma:
+            if sigma is None or np.size(sigma) != self.n_sigma:
+                raise ValueError(f"this layout lifts the residual sum: pack_x needs sigma of length {self.n_sigma}")
+            parts.append(np.ravel(sigma))
+        return np.concatenate(parts)
 
     def unpack_x(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """u (N, 7), tau (N, 7), q_1..q_N (N, 36) from the decision vector."""
@@ -103,13 +118,6 @@ class Problem:
     h: float
     jac_g: ca.Function
     hess_lag: ca.Function
-
-    def hess_lag_symmetric(self) -> ca.Function:
-        """The full symmetric Hessian of the Lagrangian (sqpmethod wants both triangles)."""
-        args = [ca.MX.sym(self.hess_lag.name_in(i), self.hess_lag.sparsity_in(i)) for i in range(4)]
-        upper = self.hess_lag(*args)
-        full = upper + ca.triu(upper, False).T
-        return ca.Function("nlp_hess_l", args, [full], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
 
 
 def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
@@ -186,21 +194,27 @@ class _Assembler:
         return ca.MX(sp, ca.mtimes(a, ca.vertcat(*self.values)))
 
 
-def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
+def build_problem(mech: Mechanics, n_steps: int, objective: str, *, lift_residual_sum: bool = False) -> Problem:
     """Build the NLP of ``objective`` over N = ``n_steps`` steps of ``mech``'s time step.
 
     The horizon is made of one SX Function per stage type (with its exact Jacobian and Hessian),
     mapped over the nodes; the global Jacobian and Hessian are sums of the stage blocks through
     a constant sparse map, so the build is linear in N and takes a fraction of a second.
+
+    ``lift_residual_sum`` (hard-constraint objectives only) writes eq. 5 through running sums
+    sigma_k = sigma_{k-1} + S_k(q_k) (sigma_0 = S_0(q_0), N extra variables and equalities) and
+    sigma_N / epsilon - 1 <= 0.  Same problem, same solutions; but the Jacobian has no dense row
+    over all of q, which a QR-factorising QP solver (sqpmethod with qrqp) fills in disastrously.
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"unknown objective {objective!r}; one of {OBJECTIVES}")
     n = int(n_steps)
     if n < 2:
         raise ValueError(f"the horizon needs at least 2 steps, got {n}")
-    lay = Layout(n)
     h = mech.h
     hard = objective in HARD_CONSTRAINT_OBJECTIVES
+    lift = hard and lift_residual_sum
+    lay = Layout(n, n if lift else 0)
     n_g = lay.n_g(objective)
     stage = _stage_functions(mech)
     x = ca.MX.sym("x", lay.n_x)
@@ -209,7 +223,8 @@ def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
     lam_g = ca.MX.sym("lam_g", n_g)
     u = ca.reshape(x[: N_DOF * n], N_DOF, n)  # column k = u_{k+1}
     tau = ca.reshape(x[N_DOF * n : 2 * N_DOF * n], N_DOF, n)  # column k = tau_k
-    q_free = ca.reshape(x[2 * N_DOF * n :], N_Q, n)  # column k = q_{k+1}
+    q_free = ca.reshape(x[2 * N_DOF * n : (2 * N_DOF + N_Q) * n], N_Q, n)  # column k = q_{k+1}
+    sigma = x[(2 * N_DOF + N_Q) * n :]  # running residual sums sigma_1..sigma_N (lifted eq. 5 only)
     q0 = p[:N_Q]
     off = N_Q
     mbar = ca.reshape(p[off : off + 18 * (n + 1)], 18, n + 1)
@@ -255,9 +270,14 @@ def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
     c_m = ca.DM(mech.marker_matrix)
     w18 = ca.repmat(w, 1, 1)[[j // 3 for j in range(18)], :]
     d = ca.mtimes(c_m, q_all) - mbar
-    s_sum = ca.sum2(ca.sum1(w18 * d**2))
+    s_node = ca.sum1(w18 * d**2)  # (1, N+1): S_k
+    s_sum = ca.sum2(s_node)
     grad_s_q = 2.0 * ca.mtimes(c_m.T, w18 * d)[:, 1:]  # dS/dq_k, k = 1..N
-    mh = stage["marker_hess"].map(n)(w[:, 1:])
+    if lift:  # node k's marker Hessian weighs with minus its running-sum multiplier
+        lam_chain = lam_g[lay.chain_rows()[0] : lay.chain_rows()[-1] + 1]
+        mh = stage["marker_hess"].map(n)(w[:, 1:] * ca.repmat(-lam_chain.T, N_MARKERS, 1))
+    else:
+        mh = stage["marker_hess"].map(n)(w[:, 1:])
 
     # Jacobian of g
     jac = _Assembler((N_Q + N_DOF) * n, lay.n_x, upper=False)
@@ -266,11 +286,23 @@ def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
     jac.add(j_del, stage["del"].sparsity_out(1), row_dyn[1:], col_del)
     j_g = jac.build()
     g, g_nlp = g_stage, g_value
-    if hard:
+    q_cols = lay.q_index().ravel().tolist()
+    if lift:
+        prev = ca.vertcat(s_node[0], sigma[: n - 1])
+        chain = sigma - prev - s_node[1:].T  # sigma_k - sigma_{k-1} - S_k = 0, k = 1..N
+        g = ca.vertcat(g, chain, sigma[n - 1] * inv_eps - 1.0)  # eq. 5, scaled
+        g_nlp = ca.vertcat(g_nlp, chain, sigma[n - 1] * inv_eps - 1.0)
+        si = lay.sigma_index()
+        j_sig = ca.DM.triplet(list(range(n)) + list(range(1, n)), si.tolist() + si[:-1].tolist(),
+                              ca.DM([1.0] * n + [-1.0] * (n - 1)), n, lay.n_x)
+        j_chain_q = ca.MX(ca.Sparsity.triplet(n, lay.n_x, np.repeat(np.arange(n), N_Q).tolist(), q_cols),
+                          ca.reshape(-grad_s_q, -1, 1))
+        eq5_row = ca.MX(ca.Sparsity.triplet(1, lay.n_x, [0], [int(si[-1])]), inv_eps)
+        j_g = ca.vertcat(j_g, j_chain_q + j_sig, eq5_row)
+    elif hard:
         g = ca.vertcat(g, s_sum * inv_eps - 1.0)  # eq. 5, scaled
         g_nlp = ca.vertcat(g_nlp, s_sum * inv_eps - 1.0)
-        eq5_row = ca.MX(ca.Sparsity.triplet(1, lay.n_x, [0] * (N_Q * n), lay.q_index().ravel().tolist()),
-                        ca.reshape(grad_s_q * inv_eps, -1, 1))
+        eq5_row = ca.MX(ca.Sparsity.triplet(1, lay.n_x, [0] * (N_Q * n), q_cols), ca.reshape(grad_s_q * inv_eps, -1, 1))
         j_g = ca.vertcat(j_g, eq5_row)
 
     # objective (paper section 3.2) and its Hessian
@@ -297,12 +329,19 @@ def build_problem(mech: Mechanics, n_steps: int, objective: str) -> Problem:
     hes.add(h_rep, stage["rep_hess"].sparsity_out(0), col_rep, col_rep)
     hes.add(h_start, stage["start_hess"].sparsity_out(0), col_start, col_start)
     hes.add(h_del, stage["del_hess"].sparsity_out(0), col_del, col_del)
-    marker_scale = lam_f if objective == "marker_fit" else (lam_g[n_g - 1] * inv_eps if hard else None)
+    if objective == "marker_fit":
+        marker_scale = lam_f
+    elif hard:
+        marker_scale = None if lift else lam_g[n_g - 1] * inv_eps  # lifted: the weights are in mh
+    else:
+        marker_scale = None
     hm = _Assembler(lay.n_x, lay.n_x, upper=True)
     hm.add(mh, stage["marker_hess"].sparsity_out(0), qi[1:], qi[1:])
     hess = hes.build()
     if marker_scale is not None:
         hess = hess + marker_scale * hm.build()
+    elif lift:
+        hess = hess + hm.build()
     if hess_obj is not None:
         hess = hess + lam_f * hess_obj
     hess = ca.triu(hess)

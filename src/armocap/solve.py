@@ -38,6 +38,16 @@ from armocap.ocp import (
 )
 
 SOLVERS: tuple[str, ...] = ("ipopt", "sqpmethod")
+# armocap's own keys under solver.sqpmethod (the rest are sqpmethod's options, passed through)
+SQP_KEYS: dict[str, Any] = {
+    "eq5_multiplier_floor": 1.0,
+    "hessian_shift": 1e-8,
+    "lift_residual_sum": True,
+}
+# armocap's defaults of sqpmethod's own options (config/config.yaml lists them too): CasADi's
+# qpoases is dense (minutes per QP here), its tolerances of 1e-6 are looser than the re-check,
+# and 3 line-search steps are too few on the reduced-rate guesses
+SQP_DEFAULTS: dict[str, Any] = {"qpsol": "qrqp", "tol_pr": 1e-10, "tol_du": 1e-6, "max_iter_ls": 12}
 EPSILON_RULES: tuple[str, ...] = ("included_residual", "proportional")
 IPOPT_SUCCESS = frozenset({"Solve_Succeeded"})
 
@@ -84,6 +94,23 @@ class SolverSettings:
 
     ``options`` are the solver's native options (IPOPT's names, e.g. ``tol``; sqpmethod's, e.g.
     ``qpsol``); ``max_iter`` and ``max_wall_time`` (s) are the budget of every solve.
+
+    sqpmethod also takes armocap's own keys (:data:`SQP_KEYS`), which shape the QPs it solves:
+
+    * ``lift_residual_sum`` (default true): eq. 5 through running sums (see
+      :func:`armocap.ocp.build_problem`), so that the QP's Jacobian has no dense row;
+    * ``eq5_multiplier_floor`` (default 1): in the SQP's Hessian only, the eq. 5 multiplier is
+      taken as at least this.  ``feasible`` has a constant objective and an inactive eq. 5, so
+      its Lagrangian Hessian is the constraints' curvature with multipliers near zero: the QP's
+      KKT matrix is singular.  The floor gives each step the curvature of the marker residual,
+      i.e. the least marker-moving step back to the constraints.  It changes the steps, never
+      the optimality conditions, which sqpmethod tests with the true gradients;
+    * ``hessian_shift`` (default 1e-8): a multiple of the identity added to that Hessian.  At
+      reduced rates the nodes left out of eq. 5 carry no marker curvature and the KKT matrix is
+      singular again; the shift makes the step the smallest one there.
+
+    Both act on the hard-constraint problems only: the marker fit's QPs are regular, and its
+    reduced Hessian has eigenvalues down to 1e-12 that any shift would turn into a crawl.
     """
 
     name: str = "ipopt"
@@ -100,6 +127,11 @@ class SolverSettings:
             max_wall_time=float(d.get("max_wall_time", 60.0)),
             options=dict(d.get(name, {}) or {}),
         )
+
+    @property
+    def lift_residual_sum(self) -> bool:
+        """Whether the problems for this solver are built with eq. 5 lifted into running sums."""
+        return self.name == "sqpmethod" and bool(self.options.get("lift_residual_sum", True))
 
     def casadi_options(self, problem: Problem) -> dict[str, Any]:
         """Options for ``casadi.nlpsol``, with the exact structured derivatives of ``problem``."""
@@ -122,20 +154,92 @@ class SolverSettings:
                 "print_iteration": False,
                 "print_status": False,
                 "max_iter": self.max_iter,
-                "hess_lag": problem.hess_lag_symmetric(),
                 "error_on_fail": False,
             }
-            options = dict(self.options)
+            options = {**SQP_DEFAULTS, **self.options}
+            own = {k: options.pop(k, default) for k, default in SQP_KEYS.items()}
+            hard = problem.objective in HARD_CONSTRAINT_OBJECTIVES
+            opts["hess_lag"] = sqp_hessian(
+                problem, float(own["eq5_multiplier_floor"]) if hard else 0.0, float(own["hessian_shift"]) if hard else 0.0
+            )
             qp_opts = dict(options.pop("qpsol_options", {}) or {})
-            if options.get("qpsol", "qrqp") == "qpoases":
+            if options["qpsol"] == "qpoases":
                 qp_opts.setdefault("printLevel", "none")
-            elif options.get("qpsol", "qrqp") == "qrqp":
+            elif options["qpsol"] == "qrqp":
                 qp_opts.setdefault("print_iter", False)
                 qp_opts.setdefault("print_header", False)
             opts["qpsol_options"] = {"error_on_fail": False, **qp_opts}
             opts.update(options)
             return opts
         raise ValueError(f"unknown solver {self.name!r}; one of {SOLVERS}")
+
+
+class WallClock(ca.Callback):
+    """An nlpsol iteration callback that asks the solver to stop once ``budget`` seconds have passed.
+
+    sqpmethod has no wall-time option; this gives it the same budget as IPOPT's
+    ``max_wall_time`` (checked once per SQP iteration).  :meth:`start` arms the clock.
+    """
+
+    def __init__(self, n_x: int, n_g: int, n_p: int, budget: float) -> None:
+        ca.Callback.__init__(self)
+        self.sizes = {"x": n_x, "lam_x": n_x, "g": n_g, "lam_g": n_g, "lam_p": n_p, "f": 1}
+        self.budget = float(budget)
+        self.t0 = time.perf_counter()
+        self.stopped = False
+        self.construct("wall_clock", {})
+
+    def start(self) -> None:
+        self.t0 = time.perf_counter()
+        self.stopped = False
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        n = self.sizes.get(ca.nlpsol_out(i), 0)
+        return ca.Sparsity.dense(n, 1) if n else ca.Sparsity(0, 0)
+
+    def eval(self, arg):  # noqa: ANN001 (CasADi's signature)
+        self.stopped = time.perf_counter() - self.t0 > self.budget
+        return [1 if self.stopped else 0]
+
+
+def sqp_hessian(problem: Problem, multiplier_floor: float, shift: float) -> ca.Function:
+    """The Hessian sqpmethod's QPs use: the exact one, with the eq. 5 multiplier floored, plus a shift.
+
+    Both triangles (sqpmethod wants the full matrix).  With ``multiplier_floor`` = 0 and
+    ``shift`` = 0 it is the exact Hessian of the Lagrangian.  Lifted problems carry eq. 5's
+    multiplier mu as running-sum multipliers equal to -mu / epsilon at a KKT point; those are
+    floored at -floor / epsilon.
+    """
+    h = problem.hess_lag
+    x, p, lam_f, lam_g = (ca.MX.sym(h.name_in(i), h.sparsity_in(i)) for i in range(4))
+    lay = problem.layout
+    lam = lam_g
+    if problem.objective in HARD_CONSTRAINT_OBJECTIVES and multiplier_floor > 0:
+        inv_eps = p[lay.n_p - 1]
+        n_g = lam_g.numel()
+        if lay.n_sigma:
+            rows = lay.chain_rows()
+            lo, hi = int(rows[0]), int(rows[-1]) + 1
+            lam = ca.vertcat(lam_g[:lo], ca.fmin(lam_g[lo:hi], -multiplier_floor * inv_eps), lam_g[hi:])
+        else:
+            lam = ca.vertcat(lam_g[: n_g - 1], ca.fmax(lam_g[n_g - 1], multiplier_floor))
+    upper = h(x, p, lam_f, lam)
+    full = upper + ca.triu(upper, False).T
+    if shift > 0:
+        full = full + shift * ca.MX.eye(lay.n_x)
+    return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [full], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
 
 
 def epsilon_for(residual_per_node: np.ndarray, nodes: np.ndarray, settings: OCPSettings) -> float:
@@ -220,14 +324,25 @@ def run_solve(
     w = measurement_weights(mbar, nodes)
     hard = problem.objective in HARD_CONSTRAINT_OBJECTIVES
     p = lay.pack_p(q0, mbar, w, epsilon if hard else np.inf)
-    x0 = lay.pack_x(guess.u, guess.tau, guess.q[1:])
+    sigma0 = None
+    if lay.n_sigma:  # running residual sums at the guess
+        res0 = marker_residual_norms(mech, guess.q, mbar)
+        sigma0 = np.cumsum(np.where(w > 0, w * np.nan_to_num(res0) ** 2, 0.0).sum(axis=1))[1:]
+    x0 = lay.pack_x(guess.u, guess.tau, guess.q[1:], sigma0)
     lbx, ubx = variable_bounds(lay, settings.u_bound, settings.tau_bound)
     lbg, ubg = constraint_bounds(problem)
     t0 = time.perf_counter()
+    clock = None
     try:
-        nlp = ca.nlpsol("dmocc", solver.name, problem.nlp, solver.casadi_options(problem))
+        opts = solver.casadi_options(problem)
+        if solver.name == "sqpmethod":
+            clock = WallClock(lay.n_x, len(lbg), lay.n_p, solver.max_wall_time)
+            opts["iteration_callback"] = clock
+        nlp = ca.nlpsol("dmocc", solver.name, problem.nlp, opts)
         build_s += time.perf_counter() - t0
         t1 = time.perf_counter()
+        if clock is not None:
+            clock.start()
         sol = nlp(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         solve_s = time.perf_counter() - t1
         try:
@@ -239,6 +354,14 @@ def run_solve(
         success = bool(stats.get("success", False))
         if solver.name == "ipopt":
             success = return_status in IPOPT_SUCCESS
+        elif clock is not None and clock.stopped:
+            success, return_status = False, f"{return_status} (stopped at the wall-time budget of {solver.max_wall_time:g} s)"
+        elif problem.objective == "feasible" and return_status == "Search_Direction_Becomes_Too_Small":
+            # a constant objective: every point that satisfies the constraints is a KKT point
+            # (lambda = 0), so the dual test, which only sees QP round-off here, cannot decide;
+            # the re-check of g, eq. 2 and eq. 5 below does
+            success = True
+            return_status += " (feasible: a vanishing step at a point that passes the re-check is optimal)"
         x = np.asarray(sol["x"]).ravel()
         f_val = float(sol["f"])
     except RuntimeError as exc:  # an evaluation error or a solver crash is data, not a crash
