@@ -169,7 +169,7 @@ def eval_seconds(solver: ca.Function) -> float:
 
 def build_nlp(data: TrialData, objective: str, solver: SolverSettings) -> tuple[Problem, ca.Function]:
     """build_problem + the nlpsol construction (what one job spends before solving)."""
-    problem = build_problem(data.mech, data.n_steps, objective)
+    problem = build_problem(data.mech, data.n_steps, objective, lift_residual_sum=solver.lift_residual_sum)
     nlp = ca.nlpsol("dmocc", solver.name, problem.nlp, solver.casadi_options(problem))
     return problem, nlp
 
@@ -208,6 +208,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=None, help="runs per median (default 5, --quick 2)")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (2; 1 for the N = 499 scaling solve)")
+    parser.add_argument("--solver", choices=("ipopt", "sqpmethod"), default=None,
+                        help="override solver.name (its options stay the config's)")
+    parser.add_argument("--no-scaling", action="store_true", help="skip the N = 200, 500 scaling section")
     args = parser.parse_args()
     repeats = args.repeats or (2 if args.quick else 5)
     wall_start = time.perf_counter()
@@ -220,7 +223,7 @@ def main() -> None:
 
     cfg = load_config()
     settings = OCPSettings.from_dict(cfg["ocp"])
-    solver = SolverSettings.from_dict(cfg["solver"])
+    solver = SolverSettings.from_dict({**cfg["solver"], **({"name": args.solver} if args.solver else {})})
     print(f"settings: {settings}")
     print(f"solver: {solver.name}, options {dict(solver.options)}, max_iter {solver.max_iter}, "
           f"max_wall_time {solver.max_wall_time:g} s")
@@ -244,7 +247,7 @@ def main() -> None:
         residual_per_node, fit = fits[-1]
         report("marker_fit_step, whole step", t, "(target < 5 s)")
         fit_solve = [r.solve_s for _, r in fits]  # type: ignore[misc]
-        print(f"  {'marker fit, IPOPT solve only':<44s} wall {fmt(fit_solve)}")
+        print(f"  {'marker fit, ' + solver.name + ' solve only':<44s} wall {fmt(fit_solve)}")
         print(f"  status {fit.status}, {fit.iterations} iterations, residual sum {fit.marker_residual_sum:.5g} m^2"
               f"{status_note([r for _, r in fits])}")  # type: ignore[misc]
 
@@ -254,14 +257,14 @@ def main() -> None:
         iters: dict[str, int] = {"marker_fit": fit.iterations}
         guess = initial_guess(data.mech, data.model.q0, data.ik_q, 1, "linear")
         for obj in HARD_CONSTRAINT_OBJECTIVES:
-            problem = build_problem(data.mech, data.n_steps, obj)
+            problem = build_problem(data.mech, data.n_steps, obj, lift_residual_sum=solver.lift_residual_sum)
             st, results = timed(
                 lambda problem=problem: solve_once(data, problem, residual_per_node, rate=1, init="linear",
                                                    settings=settings, solver=solver, guess=guess),
                 repeats,
             )  # fmt: skip
             res: list[SolveResult] = results  # type: ignore[assignment]
-            print(f"  {obj + ' (IPOPT solve)':<44s} wall {fmt([r.solve_s for r in res])}  "
+            print(f"  {obj + ' (' + solver.name + ' solve)':<44s} wall {fmt([r.solve_s for r in res])}  "
                   f"cpu {statistics.median(st.cpu):.3f} s (whole run_solve) (target < 1 s)")
             last = res[-1]
             print(f"  {'':<44s} {last.status}, {last.iterations} iterations, eq.5 margin "
@@ -269,7 +272,7 @@ def main() -> None:
                   f"{status_note(res)}")  # fmt: skip
             iters[obj] = last.iterations
 
-        print("\n  IPOPT iterations and ratios (marker fit / other), ours vs the paper's:")
+        print(f"\n  {solver.name} iterations and ratios (marker fit / other), ours vs the paper's:")
         print("  " + ", ".join(f"{k} {v}" for k, v in iters.items()))
         mf = iters["marker_fit"]
         for obj, paper in (("feasible", PAPER_RATIO_FEASIBLE), ("min_torque", PAPER_RATIO_TORQUE),
@@ -288,6 +291,9 @@ def main() -> None:
               f" ratios {cold.iterations / iters['feasible']:.1f} (feasible), {cold.iterations / iters['min_torque']:.1f}"
               f" (min_torque), {cold.iterations / iters['min_torque_change']:.1f} (min_torque_change)")
 
+        if args.no_scaling:
+            print(f"\nwhole benchmark: {time.perf_counter() - wall_start:.0f} s")
+            return
         # scaling
         print(f"\nscaling: min_torque_change, n = 1, linear guess   [load {load()}]")
         trials: list[TrialData] = [data]

@@ -71,11 +71,12 @@ solver:
   max_wall_time: 60     # s per solve; hitting it is a failed solve
   ipopt: {tol: 1.0e-8, constr_viol_tol: 1.0e-10}   # solutions are re-checked: |g|, |eq. 2| <= ocp.check_tolerance
   sqpmethod:            # CasADi's options (passed through) and armocap's three (README, "Solvers")
-    qpsol: qrqp         # active set on the exact KKT system: the Hessian is indefinite, its reduced one is not
-    tol_pr: 1.0e-10     # sqpmethod's tolerances are absolute: |g| in the NLP's units
+    qpsol: qrqp                 # active set on the exact KKT system: the Hessian is indefinite, its reduced one is not
+    tol_pr: 1.0e-10             # sqpmethod's tolerances are absolute: |g| in the NLP's units
     tol_du: 1.0e-6
+    max_iter_ls: 12             # backtracking steps; CasADi's 3 diverge on the reduced-rate guesses
     eq5_multiplier_floor: 1.0   # curvature for feasible's QPs (its Lagrangian Hessian is ~0)
-    hessian_shift: 1.0e-8     # at reduced rates the left-out nodes have no curvature
+    hessian_shift: 1.0e-8       # at reduced rates the left-out nodes have no curvature
     lift_residual_sum: true     # eq. 5 through running sums: no dense row for qrqp's QR
 
 grid:

@@ -270,6 +270,7 @@ properties:
           armocap's three keys that shape its QPs (eq5_multiplier_floor, hessian_shift,
           lift_residual_sum; see README, "Solvers")
         type: object
+        additionalProperties: true   # CasADi's own options, checked by CasADi when the solver is built
         properties:
           eq5_multiplier_floor:
             description: >-
@@ -290,6 +291,7 @@ properties:
           qpsol: qrqp
           tol_pr: 1.0e-10
           tol_du: 1.0e-6
+          max_iter_ls: 12
           eq5_multiplier_floor: 1.0
           hessian_shift: 1.0e-8
           lift_residual_sum: true

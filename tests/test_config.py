@@ -128,8 +128,9 @@ def schema_fields(schema: dict) -> list[tuple[tuple, dict]]:
 
 
 SCHEMA_FIELDS = schema_fields(load_yaml(SCHEMA))
+# objects whose unknown keys are refused (solver.sqpmethod passes CasADi's options through)
 OBJECT_FIELDS = [(p, n) for p, n in [((), load_yaml(SCHEMA)), *SCHEMA_FIELDS]
-                 if n.get("properties")]
+                 if n.get("properties") and n.get("additionalProperties") is not True]
 
 
 def wrong_value(node: dict):
