@@ -223,7 +223,9 @@ def test_missing_markers_are_left_out_of_the_sums(trial) -> None:
     assert r.marker_residual_sum == pytest.approx(float(np.nansum(res**2)), rel=1e-12)
 
 
-SQP = SolverSettings(name="sqpmethod", max_iter=100)  # armocap's sqpmethod defaults (qrqp, floor, shift, lifted)
+# armocap's sqpmethod defaults (qrqp, floor, shift, lifted); a wall-time budget no machine hits,
+# so that the outcome never depends on the machine's speed or load
+SQP = SolverSettings(name="sqpmethod", max_iter=100, max_wall_time=3600.0)
 
 
 def test_lifted_residual_sum_is_the_same_problem(trial) -> None:
