@@ -131,7 +131,7 @@ class SolverSettings:
     @property
     def lift_residual_sum(self) -> bool:
         """Whether the problems for this solver are built with eq. 5 lifted into running sums."""
-        return self.name == "sqpmethod" and bool(self.options.get("lift_residual_sum", True))
+        return self.name == "sqpmethod" and bool(self.options.get("lift_residual_sum", SQP_KEYS["lift_residual_sum"]))
 
     def casadi_options(self, problem: Problem) -> dict[str, Any]:
         """Options for ``casadi.nlpsol``, with the exact structured derivatives of ``problem``."""
