@@ -377,10 +377,15 @@ def variable_bounds(layout: Layout, u_bound: float | None, tau_bound: float | No
     return lbx, ubx
 
 
+def weighted_squared_residuals(mech: Mechanics, q: np.ndarray, mbar: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """w_kj ||C_j q_k - mbar_kj||^2 (m^2), shape (N+1, 6); 0 where w = 0 (unmeasured or left out)."""
+    res = marker_residual_norms(mech, q, mbar)
+    return np.where(w > 0, w * np.nan_to_num(res) ** 2, 0.0)
+
+
 def marker_residual_sum(mech: Mechanics, q: np.ndarray, mbar: np.ndarray, w: np.ndarray) -> float:
     """S = sum_k sum_j w_kj ||C_j q_k - mbar_kj||^2 (m^2) for q (N+1, 36), mbar (N+1, 6, 3)."""
-    res = marker_residual_norms(mech, q, mbar)
-    return float(np.nansum(np.where(w > 0, w * res**2, 0.0)))
+    return float(np.nansum(weighted_squared_residuals(mech, q, mbar, w)))
 
 
 def marker_residual_norms(mech: Mechanics, q: np.ndarray, mbar: np.ndarray) -> np.ndarray:

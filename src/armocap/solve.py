@@ -34,7 +34,9 @@ from armocap.ocp import (
     Problem,
     constraint_bounds,
     marker_residual_norms,
+    marker_residual_sum,
     variable_bounds,
+    weighted_squared_residuals,
 )
 
 SOLVERS: tuple[str, ...] = ("ipopt", "sqpmethod")
@@ -326,8 +328,7 @@ def run_solve(
     p = lay.pack_p(q0, mbar, w, epsilon if hard else np.inf)
     sigma0 = None
     if lay.n_sigma:  # running residual sums at the guess
-        res0 = marker_residual_norms(mech, guess.q, mbar)
-        sigma0 = np.cumsum(np.where(w > 0, w * np.nan_to_num(res0) ** 2, 0.0).sum(axis=1))[1:]
+        sigma0 = np.cumsum(weighted_squared_residuals(mech, guess.q, mbar, w).sum(axis=1))[1:]
     x0 = lay.pack_x(guess.u, guess.tau, guess.q[1:], sigma0)
     lbx, ubx = variable_bounds(lay, settings.u_bound, settings.tau_bound)
     lbg, ubg = constraint_bounds(problem)
@@ -377,8 +378,7 @@ def run_solve(
     if finite:
         max_g = float(np.abs(np.asarray(mech.constraints.map(n + 1)(q.T))).max())
         max_del = float(dynamics_residuals(mech, q, tau).max())
-        res = marker_residual_norms(mech, q, mbar)
-        s_sum = float(np.nansum(np.where(w > 0, w * res**2, 0.0)))
+        s_sum = marker_residual_sum(mech, q, mbar, w)
     else:
         max_g = max_del = s_sum = float("nan")
     margin = 1.0 - s_sum / epsilon if hard and np.isfinite(epsilon) else float("nan")
