@@ -23,6 +23,7 @@ from armocap.synth.generator import (
     LAB_LABELS,
     PARAMETER_SOURCES,
     SEGMENT_NAMES,
+    TRUNK_SWAY_FIELDS,
     SyntheticTrial,
     SynthParams,
     arm_geometry,
@@ -414,7 +415,11 @@ def test_truth_orientations(trial: SyntheticTrial, tmp_path: Path) -> None:
 
 
 def test_sidecar_lists_every_parameter_with_value_unit_and_source(tmp_path: Path) -> None:
-    """(c) <truth>.json: every SynthParams field, its value, unit and source; sorted keys; deterministic."""
+    """(c) <truth>.json: every SynthParams field, its value, unit and source; sorted keys; deterministic.
+
+    Without trunk sway (the default) the sway's fields are left out, so that the shipped sidecar is
+    unchanged (tests/test_synth_sway.py checks them with a sway).
+    """
     params = SynthParams()
     csv, truth = tmp_path / "s.csv", tmp_path / "s.truth.tsv"
     write_trial(generate(params), csv, truth)
@@ -422,8 +427,10 @@ def test_sidecar_lists_every_parameter_with_value_unit_and_source(tmp_path: Path
     record = json.loads(text)
     assert text == json.dumps(record, indent=2, sort_keys=True) + "\n"  # keys sorted at every level
     entries = record["parameters"]
-    fields = [f.name for f in dataclasses.fields(SynthParams)]
-    assert sorted(entries) == sorted(fields) == sorted(PARAMETER_SOURCES)
+    all_fields = [f.name for f in dataclasses.fields(SynthParams)]
+    assert sorted(all_fields) == sorted(PARAMETER_SOURCES)
+    fields = [name for name in all_fields if name not in TRUNK_SWAY_FIELDS]
+    assert params.trunk_sway_amplitude == 0.0 and sorted(entries) == sorted(fields)
     for name in fields:
         entry = entries[name]
         assert set(entry) == {"value", "unit", "source"}, name

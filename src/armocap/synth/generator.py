@@ -16,7 +16,8 @@ Lab frame (Motive default, Y up, right-handed, metres internally)
 The subject sits facing **-Z**: +X is the subject's right, +Y is up, +Z points backwards (from the
 wheel towards the driver).  The origin is on the floor, in the subject's mid-sagittal plane, under
 the shoulders.  The right shoulder joint centre is fixed at ``shoulder_centre`` (default
-(0.18, 1.05, 0.00) m: seat height about 0.45 m plus a seated shoulder height of about 0.6 m).
+(0.18, 1.05, 0.00) m: seat height about 0.45 m plus a seated shoulder height of about 0.6 m), or
+moves about it with the trunk if a trunk sway is set (see `Trunk sway`_; off by default).
 
 Arm (same joint structure as :mod:`armocap.model.arm`)
 --------------------------------------------------
@@ -92,8 +93,8 @@ literature (values, units and sources of every parameter: the truth's JSON sidec
   back, 46 mm; an ASSUMPTION of centimetres, the cluster sitting on the acromion above the humeral
   head).  The glenohumeral centre is not palpable: the ISB recommends estimating it by regression or
   functionally (Wu et al. 2005), e.g. by regression on scapular landmarks (Meskers et al. 1998).
-  The cluster is rigid on the (fixed) trunk: its centroid moves only by its sub-millimetre
-  artefact and noise.  A pipeline that takes the centroid as the fixed shoulder centre fits the
+  The cluster is rigid on the trunk (fixed unless `Trunk sway`_ is set): its centroid moves only by
+  its sub-millimetre artefact and noise (and with the trunk).  A pipeline that takes the centroid as the fixed shoulder centre fits the
   arm worse; it needs a functional or offset shoulder centre to fit well.
 * Soft-tissue artefact at the start: each marker is off its landmark by a constant displacement
   (``sta_static_fraction`` = 0.5 of its peak sliding, e.g. 6 mm at the epicondyles) already in the
@@ -159,6 +160,26 @@ redundant degree of freedom (the elbow's swivel), resolved smoothly by the regul
 Defaults (the shipped trial): 91 frames, 0.0 .. 0.90 s; the movement runs 0.20 .. 0.70 s, so the
 paper's analysis window [0.20, 0.69] s is its 50 samples, frames 20 .. 69, starting at rest.
 
+Trunk sway
+----------
+Optionally the trunk rocks, as a driver's does: the shoulder joint centre follows
+``s(t) = shoulder_centre + A sin(2 pi f t + phase) u`` (:func:`shoulder_path`, t = frame / rate)
+with A = ``trunk_sway_amplitude`` (m), f = ``trunk_sway_frequency`` (Hz), phase =
+``trunk_sway_phase`` (rad) and u the unit vector along ``trunk_sway_direction`` (lab; default +Z,
+forwards and backwards).  The trunk translates without turning: the Shoulder rigid body (segment 0
+of :class:`ArmGeometry`, the acromion cluster) moves with s(t), and so does every joint centre and
+marker of the arm, computed by :func:`forward_kinematics` with the shoulder at s(t).  The wheel
+stays fixed in the lab and the hand keeps gripping the rim: each frame's joint angles solve the
+grip inverse kinematics with the shoulder at that frame's s(t), so the arm's angles change even
+while the wheel is still.  The truth's ``shoulder_*`` columns hold s(t).  Artefacts, noise and
+gaps are made as without sway (the motion-dependent sliding follows the joint excursion, now
+including the sway's; the random draws are the same).  The default A = 0 is the shipped trial,
+bit for bit: a fixed shoulder, and no sway entries in the sidecar (they are recorded only for
+A > 0, with the sway's largest excursion from its first position within the analysis window).
+The project's model has a FIXED shoulder and personalisation refuses a shoulder that moves more
+than ``shoulder_max_motion`` (config, 0.05 m) within the window; a sway of 0.04 m at 1 Hz moves
+it about 75 mm there (``derived.trunk_sway_excursion_in_window_m`` in the sidecar).
+
 Artefacts
 ---------
 * Soft-tissue artefacts: each marker is displaced from its landmark by ``d(t) = c + A * D^T
@@ -193,6 +214,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import numbers
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -212,6 +234,7 @@ __all__ = [
     "LAB_LABELS",
     "PARAMETER_SOURCES",
     "SEGMENT_NAMES",
+    "TRUNK_SWAY_FIELDS",
     "ArmGeometry",
     "SynthParams",
     "SyntheticTrial",
@@ -220,8 +243,10 @@ __all__ = [
     "generate",
     "main",
     "parameter_record",
+    "shoulder_path",
     "sidecar_path",
     "solve_inverse_kinematics",
+    "trunk_sway_excursion",
     "wheel_angle_law",
     "write_trial",
 ]
@@ -319,6 +344,17 @@ PARAMETER_SOURCES: Mapping[str, tuple[str, str]] = MappingProxyType(
             "assumption: seat height about 0.45 m plus a seated shoulder height of about 0.6 m, 0.18 m "
             "right of the mid-sagittal plane",
         ),
+        "trunk_sway_amplitude": (
+            "m",
+            "assumption: a driver's trunk rocks by a few centimetres; 0 (the shipped trial) keeps the "
+            "shoulder fixed",
+        ),
+        "trunk_sway_frequency": ("Hz", "assumption: a slow rocking of the trunk, about once a second"),
+        "trunk_sway_phase": ("rad", "assumption: the sway's phase at t = 0"),
+        "trunk_sway_direction": (
+            "1, lab (normalised)",
+            "assumption: forwards and backwards (+Z), as a driver's trunk rocks",
+        ),
         "wheel_centre": ("m, lab", "assumption: a car-like seating position within the arm's reach"),
         "wheel_radius": ("m", "assumption: a passenger-car steering wheel of about 0.38 m diameter"),
         "wheel_tilt": ("deg", "assumption: a car-like tilt of the wheel plane from vertical"),
@@ -409,6 +445,14 @@ PARAMETER_SOURCES: Mapping[str, tuple[str, str]] = MappingProxyType(
 )
 """SynthParams field -> (unit, source: a citation, or 'assumption' with the reason)."""
 
+TRUNK_SWAY_FIELDS: tuple[str, ...] = (
+    "trunk_sway_amplitude",
+    "trunk_sway_frequency",
+    "trunk_sway_phase",
+    "trunk_sway_direction",
+)
+"""The trunk sway's SynthParams fields; in the sidecar only if the amplitude is non-zero."""
+
 _X = (1.0, 0.0, 0.0)
 _Y = (0.0, 1.0, 0.0)
 _Z = (0.0, 0.0, 1.0)
@@ -423,7 +467,8 @@ _Z = (0.0, 0.0, 1.0)
 class SynthParams:
     """Every setting of a synthetic trial; the defaults give the shipped trial.
 
-    Lengths in metres, times in seconds, angles in DEGREES (the truth file's angles are radians).
+    Lengths in metres, times in seconds, angles in DEGREES (the truth file's angles are radians),
+    except ``trunk_sway_phase`` (rad, the phase of a sine).
 
     Attributes
     ----------
@@ -444,7 +489,18 @@ class SynthParams:
     subject_height
         Body height (m); segment lengths follow from Drillis & Contini's ratios.
     shoulder_centre
-        Fixed right shoulder joint centre in the lab (m).
+        Right shoulder joint centre in the lab (m): fixed, or the centre of its path with trunk sway.
+    trunk_sway_amplitude
+        Amplitude A (m, >= 0) of the trunk sway: the shoulder centre follows
+        ``shoulder_centre + A sin(2 pi f t + phase) u`` (:func:`shoulder_path`); 0 (the default,
+        the shipped trial) keeps it fixed.
+    trunk_sway_frequency
+        Frequency f of the sway (Hz, > 0).
+    trunk_sway_phase
+        Phase of the sway at t = 0 (rad).
+    trunk_sway_direction
+        Direction of the sway in the lab (3 numbers, not all zero; normalised to u): default +Z,
+        forwards and backwards.
     wheel_centre
         Centre of the rim circle in the lab (m).
     wheel_radius
@@ -522,6 +578,10 @@ class SynthParams:
     turn_angle: float = 90.0
     subject_height: float = 1.76
     shoulder_centre: tuple[float, float, float] = (0.18, 1.05, 0.0)
+    trunk_sway_amplitude: float = 0.0
+    trunk_sway_frequency: float = 1.0
+    trunk_sway_phase: float = 0.0
+    trunk_sway_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
     wheel_centre: tuple[float, float, float] = (0.0, 0.84, -0.46)
     wheel_radius: float = 0.19
     wheel_tilt: float = 25.0
@@ -581,7 +641,8 @@ class ArmGeometry:
         (n_a, n_b) unit vectors of the cardan joints in the reference frame, each (3,).
     markers
         Marker label -> (segment, reference position (3,) relative to the shoulder centre);
-        segment 0 = lab (fixed, the shoulder markers), 1 = upper arm, 2 = forearm, 3 = hand.
+        segment 0 = trunk (the shoulder markers; it translates with the shoulder centre and is
+        fixed in the lab without trunk sway), 1 = upper arm, 2 = forearm, 3 = hand.
     skin_normals
         Marker label -> outward skin normal (3,) in its segment's reference frame.
     clusters
@@ -836,7 +897,8 @@ def forward_kinematics(
     geometry
         The arm.
     shoulder
-        Shoulder centre (3,), m.
+        Shoulder centre (3,), m (this frame's, :func:`shoulder_path`); the trunk's markers
+        (segment 0) translate with it.
     angles
         The seven joint angles (rad), shape (7,).
 
@@ -914,6 +976,35 @@ def wheel_angle_law(params: SynthParams) -> np.ndarray:
     return np.deg2rad(params.turn_angle) * np.where(forth, s, 1.0 - s)
 
 
+def shoulder_path(params: SynthParams, times: np.ndarray) -> np.ndarray:
+    """The shoulder joint centre per frame (m, lab), shape (n, 3): fixed, or swaying with the trunk.
+
+    ``s(t) = shoulder_centre + A sin(2 pi f t + phase) u`` with A = ``trunk_sway_amplitude`` (m),
+    f = ``trunk_sway_frequency`` (Hz), phase = ``trunk_sway_phase`` (rad) and u the unit vector
+    along ``trunk_sway_direction``.  For A = 0 every row is ``shoulder_centre`` itself (no sine
+    is evaluated), so the trial is the fixed-shoulder one bit for bit.
+
+    Parameters
+    ----------
+    params
+        The shoulder centre and the sway.
+    times
+        Sample times (s), shape (n,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n, 3), m.
+    """
+    centre = np.asarray(params.shoulder_centre, dtype=float)
+    t = np.asarray(times, dtype=float)
+    if params.trunk_sway_amplitude == 0.0:
+        return np.tile(centre, (t.size, 1))
+    direction = _unit(params.trunk_sway_direction)
+    phase = 2.0 * np.pi * params.trunk_sway_frequency * t + params.trunk_sway_phase
+    return centre + np.multiply.outer(params.trunk_sway_amplitude * np.sin(phase), direction)
+
+
 def grip_targets(params: SynthParams, wheel_angle: float) -> tuple[np.ndarray, np.ndarray]:
     """Grip point on the rim (3,) and hand orientation (3, 3) at a wheel angle (rad).
 
@@ -947,7 +1038,12 @@ def _complex_step_jacobian(
 
 
 def solve_inverse_kinematics(
-    params: SynthParams, geometry: ArmGeometry, point: np.ndarray, r_target: np.ndarray, guess: np.ndarray
+    params: SynthParams,
+    geometry: ArmGeometry,
+    point: np.ndarray,
+    r_target: np.ndarray,
+    guess: np.ndarray,
+    shoulder: np.ndarray | None = None,
 ) -> np.ndarray:
     """Joint angles (rad, (7,)) that put the hand on the rim with the wanted orientation.
 
@@ -968,13 +1064,16 @@ def solve_inverse_kinematics(
     guess
         Starting angles (7,), rad (e.g. the previous frame's solution; the solution itself does
         not depend on it as long as it lies in the same basin).
+    shoulder
+        The shoulder centre of this frame (3,), m (a row of :func:`shoulder_path`); ``None``:
+        the fixed ``params.shoulder_centre``.
 
     Returns
     -------
     numpy.ndarray
         Joint angles (7,), rad.
     """
-    shoulder = np.asarray(params.shoulder_centre, dtype=float)
+    shoulder = np.asarray(params.shoulder_centre if shoulder is None else shoulder, dtype=float)
     comfort = np.deg2rad(np.asarray(params.comfort_posture, dtype=float))
     w_post = np.asarray(params.ik_posture_weights, dtype=float)
 
@@ -1011,46 +1110,82 @@ def solve_inverse_kinematics(
     return q
 
 
-def joint_angle_trajectory(params: SynthParams, geometry: ArmGeometry, wheel: np.ndarray) -> np.ndarray:
+def joint_angle_trajectory(
+    params: SynthParams, geometry: ArmGeometry, wheel: np.ndarray, shoulder: np.ndarray | None = None
+) -> np.ndarray:
     """Joint angles (rad) per frame, shape (n, 7), by inverse kinematics of the grip task.
 
-    Equal wheel angles give identical poses (rest frames are exactly still).
+    Each frame's grip inverse kinematics (:func:`solve_inverse_kinematics`) is solved with the
+    shoulder at that frame's position; frames with equal wheel angles and equal shoulder positions
+    give identical poses (without trunk sway the rest frames are exactly still).
+
+    Parameters
+    ----------
+    params
+        The task, weights and posture.
+    geometry
+        The arm.
+    wheel
+        Wheel angle per frame (rad), shape (n,).
+    shoulder
+        Shoulder centre per frame (m, lab), shape (n, 3) (:func:`shoulder_path`), or one (3,)
+        for all frames; ``None``: the fixed ``params.shoulder_centre``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Joint angles (rad), shape (n, 7).
+
+    Raises
+    ------
+    ConfigError
+        A grip point beyond the arm's reach, or one the inverse kinematics misses.
     """
-    shoulder = np.asarray(params.shoulder_centre, dtype=float)
+    centre = np.asarray(params.shoulder_centre if shoulder is None else shoulder, dtype=float)
+    path = np.broadcast_to(centre, (wheel.size, 3))
+    sway_hint = " or reduce trunk_sway_amplitude" if params.trunk_sway_amplitude != 0.0 else ""
+    remedy = _remedy(params)
     reach = (
         np.linalg.norm(geometry.elbow)
         + np.linalg.norm(geometry.wrist - geometry.elbow)
         + np.linalg.norm(geometry.grip - geometry.wrist)
     )
-    solved: dict[float, np.ndarray] = {}
+    solved: dict[tuple[float, ...], np.ndarray] = {}
     guess = np.deg2rad(np.asarray(params.comfort_posture, dtype=float))
     out = np.empty((wheel.size, 7))
     for i, w in enumerate(wheel):
-        key = float(w)
+        shoulder_i = path[i]
+        key = (float(w), *(float(v) for v in shoulder_i))
         if key not in solved:
-            point, r_target = grip_targets(params, key)
-            distance = np.linalg.norm(point - shoulder)
+            point, r_target = grip_targets(params, key[0])
+            distance = np.linalg.norm(point - shoulder_i)
             if distance > reach:
                 raise ConfigError(
-                    f"the grip point at wheel angle {np.rad2deg(key):.1f} deg is "
+                    f"the grip point at wheel angle {np.rad2deg(key[0]):.1f} deg (frame {i}) is "
                     f"{distance:.3f} m from the shoulder, beyond the arm's reach of "
-                    f"{reach:.3f} m; move the wheel closer",
+                    f"{reach:.3f} m; move the wheel closer{sway_hint}",
                     trial=params.take_name,
                     field="wheel_centre",
                 )
-            q = solve_inverse_kinematics(params, geometry, point, r_target, guess)
-            miss = np.linalg.norm(_grip_pose(geometry, shoulder, q)[0] - point)
+            q = solve_inverse_kinematics(params, geometry, point, r_target, guess, shoulder_i)
+            miss = np.linalg.norm(_grip_pose(geometry, shoulder_i, q)[0] - point)
             if miss > 1e-9:
                 raise ConfigError(
                     f"the inverse kinematics misses the rim by {1e3 * miss:.3g} mm at "
-                    f"wheel angle {np.rad2deg(key):.1f} deg; move the wheel or "
-                    f"change the grip",
+                    f"wheel angle {np.rad2deg(key[0]):.1f} deg (frame {i}); {remedy}",
                     trial=params.take_name,
                     field="wheel_centre",
                 )
             solved[key] = guess = q
         out[i] = solved[key]
     return out
+
+
+def _remedy(params: SynthParams) -> str:
+    """What to change when the arm cannot grip the rim physiologically (for error messages)."""
+    if params.trunk_sway_amplitude != 0.0:
+        return "move the wheel, change the grip or reduce trunk_sway_amplitude"
+    return "move the wheel or change the grip"
 
 
 def _check_physiology(params: SynthParams, angles: np.ndarray, grip: np.ndarray) -> None:
@@ -1081,7 +1216,7 @@ def _check_physiology(params: SynthParams, angles: np.ndarray, grip: np.ndarray)
         raise ConfigError(
             "the synthetic arm's inverse kinematics is not physiological: "
             + "; ".join(problems)
-            + "; move the wheel or change the grip",
+            + f"; {_remedy(params)}",
             trial=params.take_name,
             field="wheel_centre",
         )
@@ -1232,6 +1367,26 @@ def _validate(params: SynthParams) -> None:
         raise bad("comfort_posture and ik_posture_weights need 7 values", "comfort_posture")
     if params.noise_sd < 0:
         raise bad("noise_sd must be >= 0 (m)", "noise_sd")
+    for fld, unit in (
+        ("trunk_sway_amplitude", "m"),
+        ("trunk_sway_frequency", "Hz"),
+        ("trunk_sway_phase", "rad"),
+    ):
+        value = getattr(params, fld)
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+            raise bad(f"{fld} must be a finite number ({unit}), not {value!r}", fld)
+    if params.trunk_sway_amplitude < 0:
+        raise bad("trunk_sway_amplitude must be >= 0 (m; 0 = no sway)", "trunk_sway_amplitude")
+    if params.trunk_sway_frequency <= 0:
+        raise bad("trunk_sway_frequency must be positive (Hz)", "trunk_sway_frequency")
+    try:
+        direction = np.asarray(params.trunk_sway_direction, dtype=float)
+    except (TypeError, ValueError):
+        direction = np.full(1, np.nan)
+    if direction.shape != (3,) or not np.isfinite(direction).all():
+        raise bad("trunk_sway_direction needs 3 finite numbers (lab)", "trunk_sway_direction")
+    if not 0.0 < np.linalg.norm(direction) < np.inf:
+        raise bad("trunk_sway_direction must not be the zero vector", "trunk_sway_direction")
     for fld in ("shoulder_cluster_offset", "elbow_centre_offset", "wrist_centre_offset"):
         value = np.asarray(getattr(params, fld), dtype=float)
         if value.shape != (3,) or not np.isfinite(value).all():
@@ -1274,13 +1429,13 @@ def generate(params: SynthParams | None = None) -> SyntheticTrial:
     params = SynthParams() if params is None else params
     _validate(params)
     geometry = arm_geometry(params)
-    shoulder = np.asarray(params.shoulder_centre, dtype=float)
     n = params.n_frames
     times = np.arange(n) / params.rate
+    shoulder = shoulder_path(params, times)  # (n, 3): every row is shoulder_centre without sway
     wheel = wheel_angle_law(params)
-    angles = joint_angle_trajectory(params, geometry, wheel)
+    angles = joint_angle_trajectory(params, geometry, wheel, shoulder)
 
-    poses = [forward_kinematics(geometry, shoulder, q) for q in angles]
+    poses = [forward_kinematics(geometry, s, q) for s, q in zip(shoulder, angles)]
     grip = np.array([p["grip"] for p in poses])
     if params.check_physiology:
         _check_physiology(params, angles, grip)
@@ -1343,6 +1498,19 @@ def generate(params: SynthParams | None = None) -> SyntheticTrial:
     )
 
 
+def trunk_sway_excursion(params: SynthParams) -> float:
+    """Largest distance (m) of the shoulder centre from its position at the analysis window's start.
+
+    Over the frames of :attr:`SynthParams.analysis_window` (:func:`shoulder_path`); 0 without
+    trunk sway.  Comparable with the pipeline's ``shoulder_max_motion`` (the model's shoulder is
+    fixed in space), which measures the motion from the window's first frame too.
+    """
+    first = round(params.rest_before * params.rate)
+    frames = np.arange(first, first + int(round(params.move_duration * params.rate)))
+    path = shoulder_path(params, frames / params.rate)
+    return float(np.linalg.norm(path - path[0], axis=1).max())
+
+
 def sidecar_path(truth_path: str | os.PathLike[str]) -> Path:
     """The JSON sidecar of a truth table: ``x.truth.tsv`` -> ``x.truth.json`` (beside it)."""
     return Path(truth_path).with_suffix(".json")
@@ -1360,6 +1528,22 @@ def parameter_record(params: SynthParams, truth_name: str | None = None) -> dict
     """Every parameter of the generator with its value, unit and source, plus derived quantities.
 
     The content of the truth's JSON sidecar (:func:`sidecar_path`); keys sorted at every level.
+    The trunk sway's fields (:data:`TRUNK_SWAY_FIELDS`) and its derived excursion are recorded
+    only if ``trunk_sway_amplitude`` is non-zero, so that the record of a trial without sway (the
+    shipped one) is the same as before the sway existed.
+
+    Parameters
+    ----------
+    params
+        The trial's parameters.
+    truth_name
+        File name of the truth table, recorded under ``truth`` if given.
+
+    Returns
+    -------
+    dict
+        ``generator, description, parameters`` (name -> value, unit, source), ``derived``,
+        ``sources`` and optionally ``truth``.
 
     Raises
     ------
@@ -1370,8 +1554,11 @@ def parameter_record(params: SynthParams, truth_name: str | None = None) -> dict
     missing = [f for f in fields if f not in PARAMETER_SOURCES]
     if missing:
         raise KeyError(f"parameters without a unit and source: {missing}")
+    swaying = params.trunk_sway_amplitude != 0.0
     parameters = {}
     for name in fields:
+        if name in TRUNK_SWAY_FIELDS and not swaying:
+            continue
         unit, source = PARAMETER_SOURCES[name]
         parameters[name] = {"value": jsonable(getattr(params, name)), "unit": unit, "source": source}
     geometry = arm_geometry(params)
@@ -1396,6 +1583,8 @@ def parameter_record(params: SynthParams, truth_name: str | None = None) -> dict
         "elbow_flexion_axis_upper_arm_frame": [round(float(v), 12) for v in geometry.elbow_axes[0]],
         "wrist_flexion_axis_forearm_frame": [round(float(v), 12) for v in geometry.wrist_axes[0]],
     }
+    if swaying:
+        derived["trunk_sway_excursion_in_window_m"] = round(trunk_sway_excursion(params), 12)
     record: dict[str, object] = {
         "generator": "armocap.synth.generator (python -m armocap.synth)",
         "description": "Parameters of the synthetic trial and their sources: value, unit, source (a "
@@ -1493,6 +1682,33 @@ def _parser() -> argparse.ArgumentParser:
         default=d.cycles,
         help="number of quarter-turn strokes, alternating in direction (default 1)",
     )
+    p.add_argument(
+        "--trunk-sway-amplitude",
+        type=float,
+        default=d.trunk_sway_amplitude,
+        help=f"amplitude of the trunk's (shoulder centre's) sinusoidal sway, m (default "
+        f"{d.trunk_sway_amplitude:g}: no sway)",
+    )
+    p.add_argument(
+        "--trunk-sway-frequency",
+        type=float,
+        default=d.trunk_sway_frequency,
+        help=f"frequency of the trunk sway, Hz (default {d.trunk_sway_frequency:g})",
+    )
+    p.add_argument(
+        "--trunk-sway-phase",
+        type=float,
+        default=d.trunk_sway_phase,
+        help=f"phase of the trunk sway at t = 0, rad (default {d.trunk_sway_phase:g})",
+    )
+    p.add_argument(
+        "--trunk-sway-direction",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        default=list(d.trunk_sway_direction),
+        help="direction of the trunk sway in the lab (normalised; default 0 0 1: forwards and backwards)",
+    )
     p.add_argument("--noise-sd", type=float, default=d.noise_sd, help="noise per coordinate, m")
     p.add_argument("--no-sta", action="store_true", help="no soft-tissue artefacts")
     p.add_argument("--no-gaps", action="store_true", help="no occlusion gaps")
@@ -1509,6 +1725,10 @@ def params_from_args(args: argparse.Namespace) -> SynthParams:
         "move_duration": args.move_duration,
         "rest_after": args.rest_after,
         "cycles": args.cycles,
+        "trunk_sway_amplitude": args.trunk_sway_amplitude,
+        "trunk_sway_frequency": args.trunk_sway_frequency,
+        "trunk_sway_phase": args.trunk_sway_phase,
+        "trunk_sway_direction": tuple(args.trunk_sway_direction),
         "noise_sd": args.noise_sd,
         "take_name": args.take_name if args.take_name is not None else args.csv.stem,
     }
