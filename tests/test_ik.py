@@ -26,10 +26,14 @@ def true_trajectory(mech: Mechanics, n: int = 50) -> np.ndarray:
     """n admissible poses: a start 0.3 rad-ish away from q0, then smooth increments."""
     rng = np.random.default_rng(4)
     amp, freq, phase = rng.uniform(0.01, 0.04, N_DOF), rng.uniform(0.5, 2, N_DOF), rng.uniform(0, 6, N_DOF)
-    q = np.asarray(mech.reparametrise(rng.uniform(-0.3, 0.3, N_DOF), mech.model.q0)).ravel()
+    q = np.asarray(
+        mech.reparametrise(rng.uniform(-0.3, 0.3, N_DOF), mech.model.q0, mech.shoulder_point)
+    ).ravel()
     out = []
     for i in range(n):
-        q = np.asarray(mech.reparametrise(amp * np.sin(freq * 0.1 * i + phase), q)).ravel()
+        q = np.asarray(
+            mech.reparametrise(amp * np.sin(freq * 0.1 * i + phase), q, mech.shoulder_point)
+        ).ravel()
         out.append(q)
     return np.array(out)
 
@@ -50,11 +54,13 @@ def test_recovers_known_poses_from_noise_free_markers(mech: Mechanics) -> None:
     assert np.abs(res.q - q_true).max() < 1e-8
     assert np.nanmax(res.residuals) < 1e-8
     assert joint_error(mech, res.q, q_true) < 1e-8
-    assert max(np.abs(np.asarray(mech.constraints(q))).max() for q in res.q) < 1e-12
+    assert max(np.abs(np.asarray(mech.constraints(q, mech.shoulder_point))).max() for q in res.q) < 1e-12
     # the increments chain the poses: q_i = F_d(u_i, q_{i-1})
     q_prev = mech.model.q0
     for qi, ui in zip(res.q, res.u):
-        assert np.abs(np.asarray(mech.reparametrise(ui, q_prev)).ravel() - qi).max() < 1e-14
+        assert (
+            np.abs(np.asarray(mech.reparametrise(ui, q_prev, mech.shoulder_point)).ravel() - qi).max() < 1e-14
+        )
         q_prev = qi
 
 

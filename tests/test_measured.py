@@ -213,7 +213,9 @@ def test_constant_guess_at_n12_is_inside_the_u_bound_and_admissible(shipped) -> 
     assert np.abs(g.u).max() <= bound + 1e-12  # ... the guess does not
     assert constraint_violation(mech, g.q).max() <= 1e-10  # g(q_k) = 0 at every node
     # u and q are one chain: q_k+1 = F_d(u_k+1, q_k)
-    chained = np.array([np.asarray(mech.reparametrise(g.u[k], g.q[k])).ravel() for k in range(len(g.u))])
+    chained = np.array(
+        [np.asarray(mech.reparametrise(g.u[k], g.q[k], mech.shoulder_point)).ravel() for k in range(len(g.u))]
+    )
     np.testing.assert_array_equal(chained, g.q[1:])
     np.testing.assert_array_equal(g.tau, 0.0)
     # the guess still reaches every included node's pose once the bound lets it catch up:

@@ -66,7 +66,7 @@ def test_ik_fits_every_marker_and_converges(ik) -> None:
 def test_every_ik_pose_is_admissible(ik, model) -> None:
     mech = build_mechanics(model, 0.01)
     q = ik[Q_COLUMNS].to_numpy()
-    g = np.asarray(mech.constraints.map(len(q))(q.T))
+    g = np.asarray(mech.constraints.map(len(q))(q.T, np.tile(mech.shoulder_point[:, None], (1, len(q)))))
     assert np.abs(g).max() < 1e-12  # F_d keeps g = 0; the table stores round-trip digits
 
 

@@ -14,6 +14,12 @@ BODY_NAMES: tuple[str, str, str] = ("upper_arm", "forearm", "hand")
 JOINT_NAMES: tuple[str, str, str] = ("shoulder", "elbow", "wrist")
 """The three joints, each the proximal joint of the body of the same index."""
 
+SHOULDER_MODES: tuple[str, ...] = ("fixed", "moving")
+"""The shoulder's base: fixed in space (the paper) or a prescribed centre s(t) from the data."""
+
+SHOULDER_CENTRES: tuple[str, ...] = ("centroid", "sphere_fit")
+"""Where the shoulder centre is: the centroid of labels, or the functional centre of a cluster."""
+
 MARKER_FIT = "marker_fit"
 """Gail et al., section 3.2.1: the marker fit, solved once at the full rate; it gives epsilon."""
 

@@ -3,7 +3,7 @@
 import time
 
 from armocap.files import write_tsv_atomic
-from armocap.io.tables import filled_mask, measured_marker_array, read_clean
+from armocap.io.tables import filled_mask, measured_marker_array, read_clean, shoulder_path
 from armocap.mechanics.dnsm import build_mechanics
 from armocap.mechanics.ik import solve_ik
 from armocap.mechanics.tables import ik_table, reorder_markers, residual_rms, time_step
@@ -26,7 +26,9 @@ with step_log(sm.log[0], f"ik {sm.params.trial}") as log:
             filled_mask(clean).sum(),
         )
     start = time.perf_counter()
-    result = solve_ik(mech, markers, q_start=model.q0)
+    # a moving shoulder: every frame's pose has its shoulder at the clean table's centre s(t)
+    shoulder = shoulder_path(clean) if mech.moving else None
+    result = solve_ik(mech, markers, q_start=model.q0, shoulder=shoulder)
     log.info(
         "IK of %d frames in %.3f s, %d converged, %d iterations at most",
         len(clean),

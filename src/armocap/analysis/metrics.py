@@ -46,8 +46,11 @@ def common_last_node(n_steps: int, rates: Iterable[int]) -> int:
     return int(min(n * (n_steps // n) for n in rates))
 
 
-def spline_baseline(mech: Mechanics, q0: np.ndarray, ik_q: np.ndarray, rate: int) -> np.ndarray:
-    """The ``ik_spline`` poses (N+1, 36) at measurement rate n (see the module docstring)."""
+def spline_baseline(
+    mech: Mechanics, q0: np.ndarray, ik_q: np.ndarray, rate: int, shoulder: np.ndarray | None = None
+) -> np.ndarray:
+    """The ``ik_spline`` poses (N+1, 36) at measurement rate n (see the module docstring), on the
+    shoulder path ``shoulder`` (N+1, 3) of a moving shoulder (None: fixed), as every solve."""
     from scipy.interpolate import CubicSpline
 
     n_steps = ik_q.shape[0] - 1
@@ -64,7 +67,8 @@ def spline_baseline(mech: Mechanics, q0: np.ndarray, ik_q: np.ndarray, rate: int
             targets[inside, i] = np.interp(k[inside], nodes, ik_q[nodes, i])
     targets[~inside] = ik_q[nodes[-1]]
     targets[0] = q0
-    q, _ = project_chain(mech, q0, targets, u_bound=None)  # no NLP, no bound: the lab's baseline
+    # no NLP, no bound: the lab's baseline
+    q, _ = project_chain(mech, q0, targets, u_bound=None, shoulder=shoulder)
     return q
 
 
@@ -75,11 +79,12 @@ def baseline_table(
     times: np.ndarray,
     mbar: np.ndarray,
     rates: Sequence[int],
+    shoulder: np.ndarray | None = None,
 ) -> pd.DataFrame:
     """All rates of the baseline in one long table: rate_n, k, t, q0..q35, joint centres, residuals."""
     rows = []
     for n in rates:
-        q = spline_baseline(mech, q0, ik_q, n)
+        q = spline_baseline(mech, q0, ik_q, n, shoulder)
         df = pd.DataFrame(q, columns=Q_COLUMNS)
         df.insert(0, "t", times)
         df.insert(0, "k", np.arange(len(q)))

@@ -66,6 +66,12 @@ def filled_mask(table: pd.DataFrame | dict[str, np.ndarray]) -> np.ndarray:
     return np.column_stack([np.asarray(table[f"{m}_filled"], dtype=float) != 0 for m in MODEL_MARKERS])
 
 
+def shoulder_path(table: pd.DataFrame | dict[str, np.ndarray]) -> np.ndarray:
+    """The shoulder centre per frame (``shoulder_x..z``), shape (n_frames, 3), m: for a moving
+    shoulder the prescribed path s(t) of every fit (docs/method.md#moving-shoulder)."""
+    return np.column_stack([np.asarray(table[f"shoulder_{a}"], dtype=float) for a in "xyz"])
+
+
 def measured_marker_array(table: pd.DataFrame | dict[str, np.ndarray], *, fit_filled: bool) -> np.ndarray:
     """The marker array the fits use (IK, the marker fit, eq. 5, the baseline), (n_frames, 6, 3), m.
 

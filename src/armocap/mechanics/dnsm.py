@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from armocap.errors import ArmocapError
 from armocap.model.arm import N_CONSTRAINTS, N_DOF, N_Q, ArmModel
 
-__all__ = ["Mechanics", "build_mechanics", "cayley", "skew"]
+__all__ = ["Mechanics", "base_velocity", "build_mechanics", "cayley", "skew"]
 
 
 # --------------------------------------------------------------------------- numeric helpers
@@ -122,11 +123,12 @@ class _Geometry:
 
 
 # --------------------------------------------------------------------------- expressions
-def _constraints_expr(q: ca.SX, geo: _Geometry) -> ca.SX:
+def _constraints_expr(q: ca.SX, geo: _Geometry, s: ca.SX | None) -> ca.SX:
     """The 29 holonomic constraints g(q) (docs/method.md#model), in this order.
 
     Rows 0-17: internal, per body b: 1/2 (d_i . d_i - 1) for i = 1, 2, 3, then d1.d2, d1.d3, d2.d3;
-    rows 18-20: shoulder spherical, phi_1 + rho_1 - X_s; rows 21-24: elbow cardan,
+    rows 18-20: shoulder spherical, phi_1 + rho_1 - X_s (fixed shoulder, ``s`` None) or
+    phi_1 + rho_1 - s (a prescribed shoulder centre s(t_k), docs/method.md#moving-shoulder); rows 21-24: elbow cardan,
     phi_1 + rho_1e - phi_2 - rho_2e (3) and n_a . n_b (1); rows 25-28: wrist likewise.
     Units: dimensionless (internal, axes) and m (spherical parts).
     """
@@ -136,7 +138,7 @@ def _constraints_expr(q: ca.SX, geo: _Geometry) -> ca.SX:
         rows += [0.5 * (ca.dot(d[:, i], d[:, i]) - 1.0) for i in range(3)]
         rows += [ca.dot(d[:, 0], d[:, 1]), ca.dot(d[:, 0], d[:, 2]), ca.dot(d[:, 1], d[:, 2])]
     d1, d2, d3 = frames
-    rows.append(_phi(q, 0) + ca.mtimes(d1, geo.s_1) - geo.x_s)
+    rows.append(_phi(q, 0) + ca.mtimes(d1, geo.s_1) - (geo.x_s if s is None else s))
     rows.append(_phi(q, 0) + ca.mtimes(d1, geo.e_1) - _phi(q, 1) - ca.mtimes(d2, geo.e_2))
     rows.append(ca.dot(ca.mtimes(d1, geo.na_e), ca.mtimes(d2, geo.nb_e)))
     rows.append(_phi(q, 1) + ca.mtimes(d2, geo.w_2) - _phi(q, 2) - ca.mtimes(d3, geo.w_3))
@@ -191,10 +193,13 @@ def _null_space_expr(q: ca.SX, geo: _Geometry) -> ca.SX:
     return ca.mtimes(_internal_null_space_expr(q), _external_null_space_expr(q, geo))
 
 
-def _reparametrise_expr(u: ca.SX, q: ca.SX, geo: _Geometry) -> ca.SX:
+def _reparametrise_expr(u: ca.SX, q: ca.SX, geo: _Geometry, s_next: ca.SX | None) -> ca.SX:
     """Nodal reparametrisation q_next = F_d(u, q) (paper section 3.2; docs/method.md#reparametrisation).
 
-    Upper arm: R_1 = cay(u[0:3]), d_i <- R_1 d_i, phi_1 <- X_s + R_1 (phi_1 - X_s).
+    Upper arm: R_1 = cay(u[0:3]), d_i <- R_1 d_i, phi_1 <- X_s + R_1 (phi_1 - X_s) for the fixed
+    shoulder (``s_next`` None); for a prescribed shoulder centre, phi_1 <- s_next - R_1 d_1 rho_1,
+    so that the new pose's shoulder point is s(t_{k+1}) exactly, whatever q's was (every body
+    moves with the base on top of the rotation; docs/method.md#moving-shoulder).
     Forearm: R_2 = R_1 cay(u[3] n_a) cay(u[4] n_b) with the elbow axes n_a, n_b taken (world) at
     q, d_i <- R_2 d_i, phi_2 from the elbow's spherical constraint.  Hand: R_3 = R_2
     cay(u[5] n_a) cay(u[6] n_b) with the wrist axes at q, phi_3 from the wrist's constraint.
@@ -211,7 +216,10 @@ def _reparametrise_expr(u: ca.SX, q: ca.SX, geo: _Geometry) -> ca.SX:
         [r2, _cayley_sx(u[5] * ca.mtimes(d2, geo.na_w)), _cayley_sx(u[6] * ca.mtimes(d3, geo.nb_w))]
     )
     f1, f2, f3 = ca.mtimes(r1, d1), ca.mtimes(r2, d2), ca.mtimes(r3, d3)
-    phi1 = geo.x_s + ca.mtimes(r1, _phi(q, 0) - geo.x_s)
+    if s_next is None:
+        phi1 = geo.x_s + ca.mtimes(r1, _phi(q, 0) - geo.x_s)
+    else:
+        phi1 = s_next - ca.mtimes(f1, geo.s_1)
     phi2 = phi1 + ca.mtimes(f1, geo.e_1) - ca.mtimes(f2, geo.e_2)
     phi3 = phi2 + ca.mtimes(f2, geo.w_2) - ca.mtimes(f3, geo.w_3)
     return _pack([phi1, phi2, phi3], [f1, f2, f3])
@@ -259,23 +267,31 @@ class Mechanics:
     """The model's one-node and one-step CasADi Functions and numeric constants.
 
     All Functions are SXFunctions of column vectors: ``q*`` (36), ``u`` (7), ``tau*`` (7),
-    ``p0`` (36).  Inputs -> outputs (shapes):
+    ``p0`` (36), ``s``, ``s_next`` (3: the shoulder centre at the node, at the next node; m).
+    Inputs -> outputs (shapes):
 
-    ``constraints``          q -> g (29)
+    ``constraints``          q, s -> g (29)
     ``constraint_jacobian``  q -> G (29x36)
     ``null_space``           q -> P (36x7)
-    ``reparametrise``        u, q -> q_next (36)                           (F_d)
-    ``reparametrise_jacobian`` u, q -> q_next (36), dq_du (36x7)         (F_d and dF_d/du)
+    ``reparametrise``        u, q, s_next -> q_next (36)                   (F_d)
+    ``reparametrise_jacobian`` u, q, s_next -> q_next (36), dq_du (36x7) (F_d and dF_d/du)
     ``input_matrix``         q -> BT (36x7)                                (B^T)
     ``discrete_lagrangian``  q, q_next -> L_d (1)                          (J s)
     ``del_residual``         q_prev, q, q_next, tau_prev, tau -> r (7)     (eq. 2, N m s)
     ``start_residual``       q0, q1, tau0, p0 -> r (7)                     (discrete Legendre)
-    ``del_step``             u, q_prev, q, tau_prev, tau -> r (7), dr_du (7x7), q_next (36)
-    ``start_step``           u, q0, tau0, p0 -> r (7), dr_du (7x7), q_next (36)
+    ``del_step``             u, q_prev, q, tau_prev, tau, s_next -> r (7), dr_du (7x7), q_next (36)
+    ``start_step``           u, q0, tau0, p0, s_next -> r (7), dr_du (7x7), q_next (36)
     ``marker_positions``     q -> m (3 n_markers, stacked x, y, z per marker in marker_names order)
     ``joint_centres``        q -> shoulder, elbow, wrist (3 each)
     ``energy``               q, q_next -> T, V, E (1 each, J)
-    ``angular_momentum``     q, q_next -> L (3, N m s, about the shoulder point)
+    ``angular_momentum``     q, q_next -> L (3, N m s, about the fixed shoulder point X_s)
+
+    The shoulder inputs: with the fixed shoulder of the paper (``moving`` false) ``s`` and
+    ``s_next`` are accepted and IGNORED (the Functions use X_s, the model's ``shoulder_point``,
+    exactly as before), so that every caller passes the shoulder path the same way; with a
+    prescribed shoulder centre (``moving`` true, docs/method.md#moving-shoulder) they are the
+    shoulder centre s(t_k), s(t_{k+1}) of the data.  G, P, B^T, L_d and eq. 2 do not depend on
+    s: the base's motion enters through q only.
 
     Attributes
     ----------
@@ -283,6 +299,11 @@ class Mechanics:
         The model the Functions were built from.
     h
         Time step (s).
+    moving
+        Whether the shoulder centre is prescribed data s(t) (the model's ``shoulder_mode`` is
+        ``moving``) rather than the fixed point X_s.
+    shoulder_point
+        X_s, the model's shoulder point (m), shape (3,): the fixed shoulder, or s(t_0).
     mass_diagonal
         Diagonal of the constant mass matrix M, shape (36,) (kg, kg m^2).
     gravity_force
@@ -297,6 +318,8 @@ class Mechanics:
 
     model: ArmModel
     h: float
+    moving: bool
+    shoulder_point: np.ndarray
     mass_diagonal: np.ndarray
     gravity_force: np.ndarray
     marker_names: tuple[str, ...]
@@ -317,6 +340,56 @@ class Mechanics:
     joint_centres: ca.Function
     energy: ca.Function
     angular_momentum: ca.Function
+
+    def shoulder_path(self, shoulder: np.ndarray | None, n_nodes: int) -> np.ndarray:
+        """The shoulder centre at each of ``n_nodes`` nodes (m), shape (n_nodes, 3).
+
+        ``shoulder``: the prescribed path s(t_k), shape (n_nodes, 3), or None for a fixed
+        shoulder (X_s at every node).  A moving shoulder needs its path.
+        """
+        if shoulder is None:
+            if self.moving:
+                raise ArmocapError(
+                    "this model's shoulder moves (shoulder mode 'moving'): its path s(t) is needed",
+                    field="shoulder",
+                )
+            return np.tile(self.shoulder_point, (n_nodes, 1))
+        path = np.asarray(shoulder, dtype=float)
+        if path.shape != (n_nodes, 3) or not np.isfinite(path).all():
+            raise ArmocapError(
+                f"the shoulder path must be {n_nodes} finite points, shape ({n_nodes}, 3); got "
+                f"shape {path.shape}" + ("" if np.isfinite(path).all() else " with NaN"),
+                field="shoulder",
+            )
+        return path
+
+    def rest_momentum(self, base_velocity: np.ndarray | None = None) -> np.ndarray:
+        """p_0 of an arm at rest relative to its shoulder, shape (36,) (N s).
+
+        At rest on a fixed shoulder p_0 = 0 (eq. 3).  On a shoulder moving with velocity
+        ``base_velocity`` (m/s, shape (3,)) every body translates with it: p_0 = M v_0 with v_0
+        the base velocity on each centre of mass and zero director rates.
+        """
+        p0 = np.zeros(N_Q)
+        if base_velocity is None:
+            return p0
+        v = np.asarray(base_velocity, dtype=float)
+        for b in range(3):
+            p0[12 * b : 12 * b + 3] = self.mass_diagonal[12 * b] * v
+        return p0
+
+
+def base_velocity(path: np.ndarray, h: float) -> np.ndarray:
+    """The shoulder centre's velocity at the first node (m/s), shape (3,).
+
+    The one-sided three-point difference (-3 s_0 + 4 s_1 - s_2) / (2 h), exact for a path
+    quadratic in time (so for constant velocity and constant acceleration); with two nodes only,
+    the forward difference.
+    """
+    s = np.asarray(path, dtype=float)
+    if len(s) >= 3:
+        return (-3.0 * s[0] + 4.0 * s[1] - s[2]) / (2.0 * h)
+    return (s[1] - s[0]) / h
 
 
 def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
@@ -349,12 +422,14 @@ def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
     u = ca.SX.sym("u", N_DOF)
     tau, tau_prev = ca.SX.sym("tau", N_DOF), ca.SX.sym("tau_prev", N_DOF)
     p0 = ca.SX.sym("p0", N_Q)
+    s, s_next = ca.SX.sym("s", 3), ca.SX.sym("s_next", 3)
+    moving = model.shoulder_mode == "moving"
 
-    g = _constraints_expr(q, geo)
+    g = _constraints_expr(q, geo, s if moving else None)
     assert g.shape[0] == N_CONSTRAINTS
     p_mat = _null_space_expr(q, geo)
     bt = _input_matrix_expr(q, geo)
-    f_d = _reparametrise_expr(u, q, geo)
+    f_d = _reparametrise_expr(u, q, geo, s_next if moving else None)
 
     def lag(a: ca.SX, b: ca.SX) -> ca.SX:
         return _discrete_lagrangian_expr(a, b, mdiag, wgrav, h)
@@ -379,12 +454,13 @@ def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
     r_del_u = ca.substitute(r_del, q_next, f_d)
     r_start_u = ca.substitute(r_start, q_next, f_d)
     del_step = f(
-        "del_step", [u, q_prev, q, tau_prev, tau], [r_del_u, ca.densify(ca.jacobian(r_del_u, u)), f_d],
-        ["u", "q_prev", "q", "tau_prev", "tau"], ["r", "dr_du", "q_next"],
+        "del_step", [u, q_prev, q, tau_prev, tau, s_next],
+        [r_del_u, ca.densify(ca.jacobian(r_del_u, u)), f_d],
+        ["u", "q_prev", "q", "tau_prev", "tau", "s_next"], ["r", "dr_du", "q_next"],
     )  # fmt: skip
     start_step = f(
-        "start_step", [u, q, tau, p0], [r_start_u, ca.densify(ca.jacobian(r_start_u, u)), f_d],
-        ["u", "q0", "tau0", "p0"], ["r", "dr_du", "q_next"],
+        "start_step", [u, q, tau, p0, s_next], [r_start_u, ca.densify(ca.jacobian(r_start_u, u)), f_d],
+        ["u", "q0", "tau0", "p0", "s_next"], ["r", "dr_du", "q_next"],
     )  # fmt: skip
 
     # Discrete energy of the step (q_k, q_{k+1}): T_d = 1/2 v^T M v with v = (q_{k+1} - q_k)/h,
@@ -407,17 +483,23 @@ def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
     return Mechanics(
         model=model,
         h=h,
+        moving=moving,
+        shoulder_point=np.asarray(model.shoulder_point, dtype=float).copy(),
         mass_diagonal=mdiag,
         gravity_force=wgrav,
         marker_names=tuple(model.marker_names),
         marker_matrix=c_markers,
         joint_centre_matrix=c_joints,
-        constraints=f("constraints", [q], [g], ["q"], ["g"]),
+        constraints=f("constraints", [q, s], [g], ["q", "s"], ["g"]),
         constraint_jacobian=f("constraint_jacobian", [q], [ca.jacobian(g, q)], ["q"], ["G"]),
         null_space=f("null_space", [q], [p_mat], ["q"], ["P"]),
-        reparametrise=f("reparametrise", [u, q], [f_d], ["u", "q"], ["q_next"]),
+        reparametrise=f("reparametrise", [u, q, s_next], [f_d], ["u", "q", "s_next"], ["q_next"]),
         reparametrise_jacobian=f(
-            "reparametrise_jacobian", [u, q], [f_d, ca.jacobian(f_d, u)], ["u", "q"], ["q_next", "dq_du"]
+            "reparametrise_jacobian",
+            [u, q, s_next],
+            [f_d, ca.jacobian(f_d, u)],
+            ["u", "q", "s_next"],
+            ["q_next", "dq_du"],
         ),
         input_matrix=f("input_matrix", [q], [bt], ["q"], ["BT"]),
         discrete_lagrangian=f("discrete_lagrangian", [q, q_next], [lag(q, q_next)], ["q", "q_next"], ["L_d"]),

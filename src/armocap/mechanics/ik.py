@@ -65,14 +65,20 @@ def _frame_targets(frame: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, 
 
 
 def _solve_frame(
-    mech: Mechanics, q_prev: np.ndarray, sw: np.ndarray, target: np.ndarray, tol: float, max_iter: int
+    mech: Mechanics,
+    q_prev: np.ndarray,
+    s: np.ndarray,
+    sw: np.ndarray,
+    target: np.ndarray,
+    tol: float,
+    max_iter: int,
 ) -> tuple[np.ndarray, np.ndarray, int, bool, float]:
-    """Levenberg-Marquardt on one frame; returns (u, q, iterations, converged, cost)."""
+    """Levenberg-Marquardt on one frame (shoulder centre ``s``); returns (u, q, iterations, converged, cost)."""
     c = mech.marker_matrix
     fun = mech.reparametrise_jacobian
 
     def evaluate(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        q_dm, dq_dm = fun(u, q_prev)
+        q_dm, dq_dm = fun(u, q_prev, s)
         q = np.asarray(q_dm).ravel()
         e = sw * (c @ q - target)
         return q, e, sw[:, None] * (c @ np.asarray(dq_dm)), float(e @ e)
@@ -113,6 +119,7 @@ def solve_ik(
     *,
     q_start: np.ndarray,
     weights: np.ndarray | None = None,
+    shoulder: np.ndarray | None = None,
     tol: float = 1e-10,
     max_iter: int = 100,
 ) -> IKResult:
@@ -129,6 +136,10 @@ def solve_ik(
         Admissible starting pose of frame 0, shape (36,) (e.g. the personalised model's q0).
     weights
         Marker weights, shape (n_markers,), >= 0; default ones.
+    shoulder
+        The shoulder centre per frame (m), shape (n, 3), for a moving shoulder
+        (docs/method.md#moving-shoulder): frame i's pose has its shoulder point at
+        ``shoulder[i]``.  None for a fixed shoulder.
     tol
         Convergence: the Levenberg-Marquardt step's max-norm in u (rotation parameters, about
         rad) at most ``tol``.
@@ -156,12 +167,15 @@ def solve_ik(
         raise ArmocapError(f"weights must be {n_mark} finite numbers >= 0, got {w}", field="weights")
 
     n = markers.shape[0]
+    path = mech.shoulder_path(shoulder, n)
     q_out, u_out = np.empty((n, N_Q)), np.empty((n, N_DOF))
     res = np.full((n, n_mark), np.nan)
     iters, conv, cost = np.empty(n, dtype=int), np.empty(n, dtype=bool), np.empty(n)
     for i in range(n):
         present, sw, target = _frame_targets(markers[i], w)
-        u_out[i], q_out[i], iters[i], conv[i], cost[i] = _solve_frame(mech, q_prev, sw, target, tol, max_iter)
+        u_out[i], q_out[i], iters[i], conv[i], cost[i] = _solve_frame(
+            mech, q_prev, path[i], sw, target, tol, max_iter
+        )
         model_markers = (mech.marker_matrix @ q_out[i]).reshape(n_mark, 3)
         dist = np.linalg.norm(model_markers - np.where(present[:, None], markers[i], 0.0), axis=1)
         res[i, present] = dist[present]

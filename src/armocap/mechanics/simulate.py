@@ -129,6 +129,7 @@ def forward_step(
     tau: np.ndarray,
     u_guess: np.ndarray,
     *,
+    s_next: np.ndarray | None = None,
     k: int = 1,
     tol: float = 1e-12,
     max_iter: int = 20,
@@ -145,6 +146,9 @@ def forward_step(
         tau_{k-1}, tau_k (N m), shape (7,).
     u_guess
         Newton's starting point, shape (7,) (e.g. u_k).
+    s_next
+        The shoulder centre at node k + 1 (m), shape (3,); needed for a moving shoulder, None
+        for a fixed one.
     k
         The node's index, for the error message only.
     tol, max_iter
@@ -155,7 +159,10 @@ def forward_step(
     tuple
         ``(u_next (7,), q_next (36,), iterations, residual max-norm (N m s))``.
     """
-    return _newton(_StepEvaluator(mech.del_step), u_guess, [q_prev, q, tau_prev, tau], tol, max_iter, k)
+    if s_next is None:
+        s_next = mech.shoulder_path(None, 1)[0]
+    fixed = [q_prev, q, tau_prev, tau, s_next]
+    return _newton(_StepEvaluator(mech.del_step), u_guess, fixed, tol, max_iter, k)
 
 
 def simulate(
@@ -164,6 +171,7 @@ def simulate(
     taus: np.ndarray,
     *,
     v0: np.ndarray | None = None,
+    shoulder: np.ndarray | None = None,
     tol: float = 1e-12,
     max_iter: int = 20,
 ) -> SimResult:
@@ -180,7 +188,12 @@ def simulate(
     v0
         Initial velocity (m/s and 1/s per director component), shape (36,); tangent to the
         constraints (e.g. ``P(q0) nu``).  ``None``: start at rest.  The start solves the discrete
-        Legendre transform with p_0 = M v_0.
+        Legendre transform with p_0 = M v_0.  On a moving shoulder v_0 is the velocity in the
+        lab (at rest relative to the shoulder: the base velocity on every centre of mass, see
+        :meth:`~armocap.mechanics.dnsm.Mechanics.rest_momentum`).
+    shoulder
+        The prescribed shoulder centre s(t_k) (m), shape (N + 1, 3), for a moving shoulder
+        (docs/method.md#moving-shoulder); None for a fixed one.  s_0 must be q0's shoulder point.
     tol
         Tolerance on the max-norm of the reduced residual (N m s).  The angular momentum drifts by
         up to about tol per step, so use 1e-13 at h = 0.01 to conserve it to round-off.
@@ -209,6 +222,7 @@ def simulate(
     iters = np.empty(n, dtype=int)
     res = np.empty(n)
     q[0] = q0
+    path = mech.shoulder_path(shoulder, n + 1)
 
     if v0 is None:
         p0 = np.zeros(N_Q)
@@ -221,13 +235,13 @@ def simulate(
         nu0 = np.linalg.lstsq(np.asarray(mech.null_space(q0)), v0, rcond=None)[0]
         guess = h * nu0  # first-order start, only the Newton guess
     start = _StepEvaluator(mech.start_step)
-    u[0], q[1], iters[0], res[0] = _newton(start, guess, [q0, taus[0], p0], tol, max_iter, 0)
+    u[0], q[1], iters[0], res[0] = _newton(start, guess, [q0, taus[0], p0, path[1]], tol, max_iter, 0)
 
     step = _StepEvaluator(mech.del_step)
     for k in range(1, n):
         # eq. 2 at node k for u_{k+1}; guess: the previous increment
         u[k], q[k + 1], iters[k], res[k] = _newton(
-            step, u[k - 1], [q[k - 1], q[k], taus[k - 1], taus[k]], tol, max_iter, k
+            step, u[k - 1], [q[k - 1], q[k], taus[k - 1], taus[k], path[k + 1]], tol, max_iter, k
         )
     return SimResult(
         t=h * np.arange(n + 1), q=q, u=u, iterations=iters, residuals=res, status="converged", tol=tol
@@ -254,7 +268,7 @@ def random_admissible_configuration(
         Shape (36,).
     """
     u = rng.uniform(-scale, scale, N_DOF)
-    return np.asarray(mech.reparametrise(u, mech.model.q0)).ravel()
+    return np.asarray(mech.reparametrise(u, mech.model.q0, mech.shoulder_point)).ravel()
 
 
 def random_velocity(

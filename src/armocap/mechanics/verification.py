@@ -87,7 +87,8 @@ def step_series(mech: Mechanics, sim: SimResult, taus: np.ndarray, p0: np.ndarra
     qa, qb = q[:-1].T, q[1:].T
     t_d, v_d, e_d = (np.asarray(x).ravel() for x in mech.energy.map(n)(qa, qb))
     ang = np.asarray(mech.angular_momentum.map(n)(qa, qb)).T
-    gmax = np.abs(np.asarray(mech.constraints.map(n)(qb))).max(axis=0)
+    path = mech.shoulder_path(None, n).T  # these checks run on the fixed shoulder
+    gmax = np.abs(np.asarray(mech.constraints.map(n)(qb, path))).max(axis=0)
     res = np.empty(n)
     res[0] = np.abs(np.asarray(mech.start_residual(q[0], q[1], taus[0], p0))).max()
     if n > 1:
@@ -181,6 +182,9 @@ def run_checks(
         ``study_errors``, ``study_reference_h``, ``study_duration``, ``casadi_version``.
     """
     h_grav = 0.5 * h if h_gravity is None else float(h_gravity)
+    # conservation is a fixed shoulder's: a moving one's arm is checked with its shoulder fixed at
+    # s(t_0) here, and on its moving base by armocap.mechanics.moving_base
+    model = dataclasses.replace(model, shoulder_mode="fixed", shoulder_source="")
     free_model = dataclasses.replace(model, gravity=np.zeros(3))
     mech_free = build_mechanics(free_model, h)
     q0 = model.q0

@@ -32,7 +32,7 @@ import numpy as np
 
 from armocap.errors import DataError
 from armocap.files import jsonable, write_json_atomic
-from armocap.names import BODY_NAMES
+from armocap.names import BODY_NAMES, SHOULDER_MODES
 
 N_Q = 36
 N_DOF = 7
@@ -143,7 +143,8 @@ class ArmModel:
     bodies
         Upper arm, forearm, hand.
     shoulder_point
-        The fixed shoulder centre X_s (world, m), shape (3,).
+        The fixed shoulder centre X_s (world, m), shape (3,); with a moving shoulder, the
+        shoulder centre s(t_0) of the first frame.
     shoulder_child
         The shoulder centre in the upper arm's director frame (m), shape (3,).
     elbow, wrist
@@ -156,6 +157,12 @@ class ArmModel:
         Citations for every number not measured.
     info
         Further facts for reports (segment lengths, joint centres at frame 0, ...), JSON-able.
+    shoulder_mode
+        ``fixed`` (the paper's shoulder, fixed in space at ``shoulder_point``) or ``moving``
+        (the shoulder centre is prescribed data s(t), docs/method.md#moving-shoulder).
+    shoulder_source
+        Where s(t) comes from (for a moving shoulder; e.g. the centroid of labels, or a sphere
+        fit in a cluster's frame), for the record.
     """
 
     bodies: tuple[Body, Body, Body]
@@ -167,6 +174,14 @@ class ArmModel:
     gravity: np.ndarray
     sources: tuple[str, ...] = ()
     info: Mapping[str, Any] = field(default_factory=dict)
+    shoulder_mode: str = "fixed"
+    shoulder_source: str = ""
+
+    def __post_init__(self) -> None:
+        if self.shoulder_mode not in SHOULDER_MODES:
+            raise DataError(
+                f"shoulder mode '{self.shoulder_mode}' is not one of {SHOULDER_MODES}", field="shoulder.mode"
+            )
 
     # ------------------------------------------------------------------ derived data
     @property
@@ -224,6 +239,9 @@ class ArmModel:
                 "child_axis": vec(j.child_axis),
             }
 
+        shoulder: dict[str, Any] = {"type": "spherical", "child_point": vec(self.shoulder_child)}
+        if self.shoulder_mode != "fixed":  # a fixed shoulder's record is the paper's, unchanged
+            shoulder |= {"mode": self.shoulder_mode, "source": self.shoulder_source}
         return {
             "bodies": [
                 {
@@ -238,7 +256,7 @@ class ArmModel:
             ],
             "shoulder_point": vec(self.shoulder_point),
             "joints": {
-                "shoulder": {"type": "spherical", "child_point": vec(self.shoulder_child)},
+                "shoulder": shoulder,
                 "elbow": {"type": "cardan", **joint(self.elbow)},
                 "wrist": {"type": "cardan", **joint(self.wrist)},
             },
@@ -298,6 +316,8 @@ class ArmModel:
                 gravity=_arr(d["gravity"], 3),
                 sources=tuple(d.get("sources", ())),
                 info=dict(d.get("info", {})),
+                shoulder_mode=str(j["shoulder"].get("mode", "fixed")),
+                shoulder_source=str(j["shoulder"].get("source", "")),
             )
         except KeyError as exc:
             raise DataError(f"model description lacks the field {exc}", file=file, field=str(exc)) from exc
@@ -366,6 +386,8 @@ def from_geometry(
     gravity: np.ndarray,
     sources: Sequence[str] = (),
     info: Mapping[str, Any] | None = None,
+    shoulder_mode: str = "fixed",
+    shoulder_source: str = "",
 ) -> ArmModel:
     """Build an admissible model in the pose given by world joint centres and axes.
 
@@ -450,4 +472,6 @@ def from_geometry(
         gravity=np.asarray(gravity, dtype=float),
         sources=tuple(sources),
         info=dict(info or {}),
+        shoulder_mode=shoulder_mode,
+        shoulder_source=shoulder_source,
     )

@@ -88,6 +88,7 @@ def project_chain(
     targets: np.ndarray,
     *,
     u_bound: float | None,
+    shoulder: np.ndarray | None = None,
     tol: float = 1e-12,
     max_iter: int = 30,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -95,17 +96,19 @@ def project_chain(
 
     With ``u_bound`` (not None) a step whose least squares leaves the box |u_i| <= u_bound is
     clipped to it and the chain goes on from there (module docstring); a step inside the box is
-    kept exactly.
+    kept exactly.  ``shoulder``: the prescribed shoulder centre per node (N+1, 3) of a moving
+    shoulder (q_{k+1} = F_d(u_{k+1}, q_k; s_{k+1})), None for a fixed one.
     """
     f = mech.reparametrise_jacobian
     n = targets.shape[0] - 1
+    path = mech.shoulder_path(shoulder, n + 1)
     q = np.empty_like(targets)
     u = np.zeros((n, N_DOF))
     q[0] = q0
     for k in range(n):
         uk = np.zeros(N_DOF)
         for _ in range(max_iter):
-            qn, jac = f(uk, q[k])
+            qn, jac = f(uk, q[k], path[k + 1])
             r = np.asarray(qn).ravel() - targets[k + 1]
             j = np.asarray(jac)
             step = np.linalg.lstsq(j, -r, rcond=None)[0]
@@ -115,21 +118,29 @@ def project_chain(
         if u_bound is not None and np.max(np.abs(uk)) > u_bound:
             uk = np.clip(uk, -u_bound, u_bound)  # the next steps catch up
         u[k] = uk
-        q[k + 1] = np.asarray(mech.reparametrise(uk, q[k])).ravel()
+        q[k + 1] = np.asarray(mech.reparametrise(uk, q[k], path[k + 1])).ravel()
     return q, u
 
 
-def projected_guess(mech: Mechanics, q0: np.ndarray, targets: np.ndarray, *, u_bound: float | None) -> Guess:
-    """The admissible guess for the NLP with the bound ``u_bound`` from ``targets`` (N+1, 36).
+def projected_guess(
+    mech: Mechanics,
+    q0: np.ndarray,
+    targets: np.ndarray,
+    *,
+    u_bound: float | None,
+    shoulder: np.ndarray | None = None,
+) -> Guess:
+    """The admissible guess for the NLP with the bound ``u_bound`` from ``targets`` (N+1, 36),
+    on the shoulder path ``shoulder`` (N+1, 3; None for a fixed shoulder).
 
     The unbounded projection first (its max |u| is recorded); only if it leaves the box is the
     chain projected again with the bound, so a guess within the bound is the unbounded one.
     """
     q0 = np.asarray(q0, dtype=float)
-    q, u = project_chain(mech, q0, targets, u_bound=None)
+    q, u = project_chain(mech, q0, targets, u_bound=None, shoulder=shoulder)
     unbounded = float(np.abs(u).max()) if u.size else 0.0
     if u_bound is not None and unbounded > u_bound:
-        q, u = project_chain(mech, q0, targets, u_bound=u_bound)
+        q, u = project_chain(mech, q0, targets, u_bound=u_bound, shoulder=shoulder)
     return Guess(
         q=q,
         u=u,
@@ -140,17 +151,26 @@ def projected_guess(mech: Mechanics, q0: np.ndarray, targets: np.ndarray, *, u_b
 
 
 def initial_guess(
-    mech: Mechanics, q0: np.ndarray, ik_q: np.ndarray, rate: int, init: str, *, u_bound: float | None
+    mech: Mechanics,
+    q0: np.ndarray,
+    ik_q: np.ndarray,
+    rate: int,
+    init: str,
+    *,
+    u_bound: float | None,
+    shoulder: np.ndarray | None = None,
 ) -> Guess:
     """The ``init`` guess at measurement rate n = ``rate`` from the IK poses (N+1, 36), within
-    the NLP's bound |u_i| <= ``u_bound`` (``ocp.u_bound``; None for none)."""
+    the NLP's bound |u_i| <= ``u_bound`` (``ocp.u_bound``; None for none), on the shoulder path
+    ``shoulder`` (N+1, 3; None for a fixed shoulder): the same s as the IK poses'."""
     nodes = included_nodes(ik_q.shape[0] - 1, rate)
     targets = target_poses(ik_q, nodes, init)
     targets[0] = q0  # the start pose is the personalised one (eq. 3)
-    return projected_guess(mech, q0, targets, u_bound=u_bound)
+    return projected_guess(mech, q0, targets, u_bound=u_bound, shoulder=shoulder)
 
 
-def constraint_violation(mech: Mechanics, q: np.ndarray) -> np.ndarray:
-    """max |g(q_k)| per node for q (n, 36)."""
-    g = np.asarray(mech.constraints.map(q.shape[0])(ca.DM(q.T)))
+def constraint_violation(mech: Mechanics, q: np.ndarray, shoulder: np.ndarray | None = None) -> np.ndarray:
+    """max |g(q_k)| per node for q (n, 36) on the shoulder path ``shoulder`` (n, 3; None: fixed)."""
+    path = mech.shoulder_path(shoulder, q.shape[0])
+    g = np.asarray(mech.constraints.map(q.shape[0])(ca.DM(q.T), ca.DM(path.T)))
     return np.abs(g).max(axis=0)

@@ -6,14 +6,17 @@ everything that varies between those solves enters as a parameter or a bound:
 
 * parameters ``p = [q_0 (36), mbar (18 (N+1)), w (6 (N+1)), 1/epsilon (1)]``: the initial pose,
   the measured markers per node, the weight of each marker at each node (1 where it is measured
-  and the node is included, else 0) and the reciprocal of the bound epsilon of eq. 5;
+  and the node is included, else 0) and the reciprocal of the bound epsilon of eq. 5; for a
+  moving shoulder (docs/method.md#moving-shoulder) followed by the shoulder centre per node
+  ``s_0..s_N (3 (N+1))`` and the start momentum ``p_0 (36)`` of an arm at rest relative to it;
 * bounds: on the per-step rotation parameters u and, optionally, on the torques.
 
 Decision variables, lifted (docs/method.md#optimal-control-problems): ``x = [u_1..u_N (7 N), tau_0..tau_{N-1} (7 N),
 q_1..q_N (36 N)]``.  Constraints, in this order:
 
-1. the reparametrisation ``q_{k+1} - F_d(u_{k+1}, q_k) = 0`` for k = 0..N-1 (36 N);
-2. the at-rest start (eq. 3) ``P^T(q_0)[D1 L_d(q_0, q_1) + h/2 B^T(q_0) tau_0] / h = 0`` (7) and
+1. the reparametrisation ``q_{k+1} - F_d(u_{k+1}, q_k; s_{k+1}) = 0`` for k = 0..N-1 (36 N);
+2. the at-rest start (eq. 3) ``P^T(q_0)[p_0 + D1 L_d(q_0, q_1) + h/2 B^T(q_0) tau_0] / h = 0``
+   (7; p_0 = 0 on a fixed shoulder) and
    the reduced forced discrete Euler-Lagrange equations (eq. 2) divided by h (so in N m, the
    scale of the torques) at k = 1..N-1 (7 (N-1));
 3. for ``feasible``, ``min_torque``, ``min_torque_change``: eq. 5 scaled,
@@ -43,11 +46,13 @@ class Layout:
     """Index bookkeeping of the decision vector, the parameters and the constraints.
 
     ``n`` is the number of steps N (nodes 0..N); ``n_sigma`` is N when the residual sum of eq. 5
-    is lifted into running sums sigma_1..sigma_N (see :func:`build_problem`), else 0.
+    is lifted into running sums sigma_1..sigma_N (see :func:`build_problem`), else 0;
+    ``moving``: the shoulder centre is a parameter per node (and so is p_0).
     """
 
     n: int
     n_sigma: int = 0
+    moving: bool = False
 
     @property
     def n_x(self) -> int:
@@ -55,6 +60,12 @@ class Layout:
 
     @property
     def n_p(self) -> int:
+        base = N_Q + (3 * N_MARKERS + N_MARKERS) * (self.n + 1) + 1
+        return base + (3 * (self.n + 1) + N_Q if self.moving else 0)
+
+    @property
+    def shoulder_offset(self) -> int:
+        """Index of s_0 in p (a moving shoulder's parameters follow 1/epsilon)."""
         return N_Q + (3 * N_MARKERS + N_MARKERS) * (self.n + 1) + 1
 
     def u_index(self) -> np.ndarray:
@@ -98,11 +109,25 @@ class Layout:
         x = np.asarray(x, dtype=float).ravel()
         return x[self.u_index()], x[self.tau_index()], x[self.q_index()]
 
-    def pack_p(self, q0: np.ndarray, mbar: np.ndarray, w: np.ndarray, epsilon: float) -> np.ndarray:
-        """Parameter vector from q0 (36,), mbar (N+1, 6, 3) (NaN allowed where w = 0), w (N+1, 6)."""
+    def pack_p(
+        self,
+        q0: np.ndarray,
+        mbar: np.ndarray,
+        w: np.ndarray,
+        epsilon: float,
+        shoulder: np.ndarray | None = None,
+        p0: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Parameter vector from q0 (36,), mbar (N+1, 6, 3) (NaN allowed where w = 0), w (N+1, 6);
+        for a moving shoulder also its path s (N+1, 3) and the start momentum p0 (36,)."""
         mbar = np.where(np.isnan(mbar), 0.0, mbar)
         inv_eps = 0.0 if not np.isfinite(epsilon) or epsilon <= 0 else 1.0 / epsilon
-        return np.concatenate([np.ravel(q0), np.ravel(mbar), np.ravel(w), [inv_eps]])
+        parts = [np.ravel(q0), np.ravel(mbar), np.ravel(w), [inv_eps]]
+        if self.moving:
+            if shoulder is None or p0 is None:
+                raise ValueError("a moving shoulder's parameters need its path s and the start momentum p0")
+            parts += [np.ravel(np.asarray(shoulder, dtype=float)), np.ravel(np.asarray(p0, dtype=float))]
+        return np.concatenate(parts)
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,8 +151,9 @@ class Problem:
 def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
     """Per-stage SX Functions: constraint value, its Jacobian and the Hessian of lam^T c.
 
-    Local variables: ``rep`` z = [q_k, q_{k+1}, u_{k+1}] (79) with c = q_{k+1} - F_d(u_{k+1}, q_k);
-    ``start`` z = [q_1, tau_0] (43) with q_0 a parameter, c = eq. 3 / h;
+    Local variables: ``rep`` z = [q_k, q_{k+1}, u_{k+1}] (79) with c = q_{k+1} - F_d(u_{k+1}, q_k;
+    s_{k+1}), s_{k+1} a parameter (ignored by a fixed shoulder's F_d);
+    ``start`` z = [q_1, tau_0] (43) with q_0 (and, moving, p_0) a parameter, c = eq. 3 / h;
     ``del`` z = [q_{k-1}, q_k, q_{k+1}, tau_{k-1}, tau_k] (122), c = eq. 2 / h.
     """
     h = mech.h
@@ -136,9 +162,15 @@ def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
     u = ca.SX.sym("u", N_DOF)
     tp, t = ca.SX.sym("tp", N_DOF), ca.SX.sym("t", N_DOF)
     q0 = ca.SX.sym("q0", N_Q)
+    s_next, p0 = ca.SX.sym("s_next", 3), ca.SX.sym("p0", N_Q)
+    start = (
+        (ca.vertcat(qn, t), mech.start_residual(q0, qn, t, p0) / h, [q0, p0])
+        if mech.moving
+        else (ca.vertcat(qn, t), mech.start_residual(q0, qn, t, ca.DM.zeros(N_Q)) / h, [q0])
+    )
     specs = {
-        "rep": (ca.vertcat(q, qn, u), qn - mech.reparametrise(u, q), []),
-        "start": (ca.vertcat(qn, t), mech.start_residual(q0, qn, t, ca.DM.zeros(N_Q)) / h, [q0]),
+        "rep": (ca.vertcat(q, qn, u), qn - mech.reparametrise(u, q, s_next), [s_next]),
+        "start": start,
         "del": (ca.vertcat(qp, q, qn, tp, t), mech.del_residual(qp, q, qn, tp, t) / h, []),
     }
     for name, (z, c, extra) in specs.items():
@@ -222,7 +254,7 @@ def build_problem(
     h = mech.h
     hard = objective in GRID_OBJECTIVES
     lift = hard and lift_residual_sum
-    lay = Layout(n, n if lift else 0)
+    lay = Layout(n, n if lift else 0, mech.moving)
     n_g = lay.n_g(objective)
     stage = _stage_functions(mech)
     x = ca.MX.sym("x", lay.n_x)
@@ -239,16 +271,23 @@ def build_problem(
     off += 18 * (n + 1)
     w = ca.reshape(p[off : off + 6 * (n + 1)], 6, n + 1)
     inv_eps = p[off + 6 * (n + 1)]
+    if mech.moving:  # the shoulder path s_0..s_N and p_0 are parameters
+        off = lay.shoulder_offset
+        s_path = ca.reshape(p[off : off + 3 * (n + 1)], 3, n + 1)
+        start_extra = [q0, p[off + 3 * (n + 1) : off + 3 * (n + 1) + N_Q]]
+    else:  # ignored by the fixed shoulder's F_d
+        s_path = ca.DM(np.tile(mech.shoulder_point[:, None], (1, n + 1)))
+        start_extra = [q0]
     q_all = ca.horzcat(q0, q_free)  # columns q_0..q_N
     lam_st = ca.reshape(lam_g[: (N_Q + N_DOF) * n], N_Q + N_DOF, n)
 
     # stage evaluations (mapped SX Functions)
     z_rep = ca.vertcat(q_all[:, :n], q_all[:, 1:], u)
-    c_rep, j_rep = stage["rep"].map(n)(z_rep)
-    h_rep = stage["rep_hess"].map(n)(z_rep, lam_st[:N_Q, :])
+    c_rep, j_rep = stage["rep"].map(n)(z_rep, s_path[:, 1:])
+    h_rep = stage["rep_hess"].map(n)(z_rep, lam_st[:N_Q, :], s_path[:, 1:])
     z_start = ca.vertcat(q_all[:, 1], tau[:, 0])
-    c_start, j_start = stage["start"](z_start, q0)
-    h_start = stage["start_hess"](z_start, lam_st[N_Q:, 0], q0)
+    c_start, j_start = stage["start"](z_start, *start_extra)
+    h_start = stage["start_hess"](z_start, lam_st[N_Q:, 0], *start_extra)
     z_del = ca.vertcat(q_all[:, : n - 1], q_all[:, 1:n], q_all[:, 2:], tau[:, : n - 1], tau[:, 1:])
     c_del, j_del = stage["del"].map(n - 1)(z_del)
     h_del = stage["del_hess"].map(n - 1)(z_del, lam_st[N_Q:, 1:])
@@ -256,8 +295,8 @@ def build_problem(
     # the NLP's g evaluates value-only stage Functions: IPOPT calls g twice per iteration
     g_value = ca.reshape(
         ca.vertcat(
-            stage["rep_value"].map(n)(z_rep),
-            ca.horzcat(stage["start_value"](z_start, q0), stage["del_value"].map(n - 1)(z_del)),
+            stage["rep_value"].map(n)(z_rep, s_path[:, 1:]),
+            ca.horzcat(stage["start_value"](z_start, *start_extra), stage["del_value"].map(n - 1)(z_del)),
         ),
         -1,
         1,

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from armocap.measures import heldout_residual_rms, zigzag_ratio
-from armocap.mechanics.dnsm import Mechanics
+from armocap.mechanics.dnsm import Mechanics, base_velocity
 from armocap.model.arm import N_DOF, N_Q
 from armocap.names import EPSILON_RULES, GRID_OBJECTIVES, JOINT_NAMES, MODEL_MARKERS, SOLVERS
 from armocap.ocp.guess import Guess, included_nodes
@@ -310,10 +310,14 @@ class SolveResult:
         return max(self.max_g_violation, self.max_del_residual)
 
 
-def dynamics_residuals(mech: Mechanics, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """|eq. 3| at node 0 and |eq. 2| at nodes 1..N-1 (N m s), shape (N,): max over components."""
+def dynamics_residuals(
+    mech: Mechanics, q: np.ndarray, tau: np.ndarray, p0: np.ndarray | None = None
+) -> np.ndarray:
+    """|eq. 3| at node 0 and |eq. 2| at nodes 1..N-1 (N m s), shape (N,): max over components.
+
+    ``p0``: the start momentum (36,), zero (at rest on a fixed shoulder) if None."""
     n = tau.shape[0]
-    r0 = np.asarray(mech.start_residual(q[0], q[1], tau[0], np.zeros(N_Q))).ravel()
+    r0 = np.asarray(mech.start_residual(q[0], q[1], tau[0], np.zeros(N_Q) if p0 is None else p0)).ravel()
     rd = np.asarray(mech.del_residual.map(n - 1)(q[: n - 1].T, q[1:n].T, q[2:].T, tau[: n - 1].T, tau[1:].T))
     return np.concatenate([[np.abs(r0).max()], np.abs(rd).max(axis=0)])
 
@@ -331,14 +335,22 @@ def run_solve(
     settings: OCPSettings,
     solver: SolverSettings,
     build_s: float = 0.0,
+    shoulder: np.ndarray | None = None,
 ) -> SolveResult:
-    """Solve ``problem`` once; never raises for a solver failure (status 'failed')."""
+    """Solve ``problem`` once; never raises for a solver failure (status 'failed').
+
+    ``shoulder``: the shoulder centre per node (N+1, 3) of a moving shoulder, None for a fixed
+    one; the start momentum is then that of an arm at rest relative to the shoulder
+    (:meth:`~armocap.mechanics.dnsm.Mechanics.rest_momentum`, base velocity from
+    :func:`~armocap.mechanics.dnsm.base_velocity`)."""
     lay = problem.layout
     n = lay.n
     nodes = included_nodes(n, rate)
     w = measurement_weights(mbar, nodes)
     hard = problem.objective in GRID_OBJECTIVES
-    p = lay.pack_p(q0, mbar, w, epsilon if hard else np.inf)
+    path = mech.shoulder_path(shoulder, n + 1)
+    p0 = mech.rest_momentum(base_velocity(path, mech.h)) if mech.moving else None
+    p = lay.pack_p(q0, mbar, w, epsilon if hard else np.inf, path, p0)
     sigma0 = None
     if lay.n_sigma:  # running residual sums at the guess
         sigma0 = np.cumsum(weighted_squared_residuals(mech, guess.q, mbar, w).sum(axis=1))[1:]
@@ -395,8 +407,8 @@ def run_solve(
         )
     finite = np.isfinite(x).all()
     if finite:
-        max_g = float(np.abs(np.asarray(mech.constraints.map(n + 1)(q.T))).max())
-        max_del = float(dynamics_residuals(mech, q, tau).max())
+        max_g = float(np.abs(np.asarray(mech.constraints.map(n + 1)(q.T, path.T))).max())
+        max_del = float(dynamics_residuals(mech, q, tau, p0).max())
         s_sum = marker_residual_sum(mech, q, mbar, w)
     else:
         max_g = max_del = s_sum = float("nan")

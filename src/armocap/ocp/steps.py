@@ -22,7 +22,7 @@ import numpy as np
 
 from armocap.errors import ConfigError, DataError
 from armocap.files import Columns, read_columns
-from armocap.io.tables import filled_mask, measured_marker_array, read_clean_columns
+from armocap.io.tables import filled_mask, measured_marker_array, read_clean_columns, shoulder_path
 from armocap.measures import reduced_rate
 from armocap.mechanics.dnsm import Mechanics, build_mechanics
 from armocap.model.arm import N_Q, ArmModel
@@ -55,6 +55,7 @@ class TrialData:
     filled: np.ndarray  # (N+1, 6) bool, the clean table's <marker>_filled flags
     fit_filled: bool  # cleaning.fit_filled: whether the filled samples stay in mbar
     source: str = ""  # the clean-marker file the window came from (named in errors)
+    shoulder: np.ndarray | None = None  # (N+1, 3) m, a moving shoulder's path s(t); None: fixed
 
     @property
     def n_steps(self) -> int:
@@ -106,10 +107,21 @@ def load_trial_data(
         raise DataError(
             f"IK table has {n_ik} rows but the clean markers {len(times)}", trial=trial, file=str(ik_path)
         )
+    shoulder = None
+    if model.shoulder_mode == "moving":
+        shoulder = shoulder_path(clean)
+        if not np.isfinite(shoulder).all():
+            raise DataError(
+                "the moving shoulder's centre is missing at some frames of the clean table",
+                trial=trial,
+                file=str(clean_path),
+                field="shoulder_x",
+            )
     # h is rounded to 1e-9 s so that a recording's float time stamps give one reproducible step
     return TrialData(
         model=model,
         mech=build_mechanics(model, round(h, 9)),
+        shoulder=shoulder,
         times=times,
         mbar=measured_marker_array(clean, fit_filled=fit_filled),
         ik_q=np.column_stack([ik[c] for c in cols]),
@@ -155,10 +167,12 @@ def marker_fit_step(
     problem = build_problem(data.mech, data.n_steps, "marker_fit")
     build_s = time.perf_counter() - t0
     targets = np.vstack([data.model.q0, data.ik_q[1:]])
-    guess = projected_guess(data.mech, data.model.q0, targets, u_bound=settings.u_bound)
+    guess = projected_guess(
+        data.mech, data.model.q0, targets, u_bound=settings.u_bound, shoulder=data.shoulder
+    )
     result = run_solve(
         data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=1, init="ik", guess=guess,
-        epsilon=np.inf, settings=settings, solver=solver, build_s=build_s,
+        epsilon=np.inf, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder,
     )  # fmt: skip
     residuals = marker_residual_norms(data.mech, result.q, data.mbar)
     per_node = np.nansum(residuals**2, axis=1)
@@ -210,13 +224,15 @@ def solve_step(
     _check_rate(rate, data.n_steps, trial, data.source)
     t0 = time.perf_counter()
     problem = build_problem(data.mech, data.n_steps, objective, lift_residual_sum=solver.lift_residual_sum)
-    guess = initial_guess(data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound)
+    guess = initial_guess(
+        data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder
+    )
     build_s = time.perf_counter() - t0
     nodes = included_nodes(data.n_steps, rate)
     epsilon = epsilon_for(residual_per_node, nodes, settings)
     result = run_solve(
         data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=rate, init=init, guess=guess,
-        epsilon=epsilon, settings=settings, solver=solver, build_s=build_s,
+        epsilon=epsilon, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder,
     )  # fmt: skip
     extra = {
         "trial": trial,
