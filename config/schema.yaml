@@ -128,15 +128,64 @@ properties:
             wr_pi: {$ref: "#/definitions/label"}
             hand: {$ref: "#/definitions/label"}
         shoulder:
-          description: labels whose centroid is the fixed shoulder centre
-          type: array
+          description: >
+            the shoulder centre. A list of labels: their centroid, fixed in space (the paper's
+            shoulder). Or an object (docs/method.md#moving-shoulder): labels, mode (fixed: the
+            centre at the window's first frame; moving: the shoulder follows the centre s(t)
+            frame by frame) and centre (centroid of the labels, or sphere_fit: the point fixed
+            in the frame of the labels' cluster about which the elbow centre moves)
+          type: [array, object]
           items: {$ref: "#/definitions/label"}
           minItems: 1
+          additionalProperties: false
+          required: [labels]
+          properties:
+            labels:
+              description: the shoulder labels (for sphere_fit three or more markers of one rigid cluster)
+              type: array
+              items: {$ref: "#/definitions/label"}
+              minItems: 1
+            mode:
+              description: >
+                fixed (the paper: one point in space) or moving (a prescribed shoulder centre
+                s(t), cleaned like a marker, entering IK, the guesses, every solve and the metrics)
+              type: string
+              enum: [fixed, moving]
+              default: fixed
+            centre:
+              description: >
+                centroid of the labels, or sphere_fit: a least-squares sphere fit of the elbow
+                centre (epicondyle midpoint) in the labels' cluster frame over the whole recording
+              type: string
+              enum: [centroid, sphere_fit]
+              default: centroid
+            offset:
+              description: >
+                sphere_fit only: added to the fitted centre in the cluster's frame (m; the frame's
+                axes are the lab's in the cluster's first complete frame of the recording)
+              type: array
+              items: {type: number}
+              minItems: 3
+              maxItems: 3
+              default: [0.0, 0.0, 0.0]
+            max_residual:
+              description: "sphere_fit only: the largest RMS residual (m) of the sphere fit; a worse fit is an error"
+              type: number
+              exclusiveMinimum: 0
+              default: 0.01
+            min_spread_deg:
+              description: >
+                sphere_fit only: the least angular spread (degrees, standard deviation in the
+                narrower direction) of the elbow centre about the fitted centre; less motion
+                leaves the centre undetermined and is an error
+              type: number
+              exclusiveMinimum: 0
+              default: 10.0
         shoulder_max_motion:
           description: >
-            the model's shoulder is fixed in space (as in the paper): the largest distance (m) the
-            shoulder labels' centroid may move from its first-frame position within the window
-            before personalisation stops; null skips the check
+            a fixed shoulder (shoulder.mode fixed, as in the paper): the largest distance (m) the
+            shoulder centre may move from its first-frame position within the window before
+            personalisation stops; null skips the check. Not used with shoulder.mode moving
           type: [number, "null"]
           exclusiveMinimum: 0
           default: 0.05

@@ -14,6 +14,7 @@ import pytest
 from armocap.config import (
     CleaningSettings,
     LowpassSettings,
+    ShoulderSpec,
     TrialConfig,
     gravity_vector,
     load_yaml,
@@ -194,9 +195,19 @@ def wrong_value(node: dict):
 
 def set_path(config: dict, path: tuple, value) -> None:
     node = config
-    for part in path[:-1]:
+    for i, part in enumerate(path[:-1]):
         if isinstance(node, dict):
-            node = node.setdefault(part, {})
+            child = node.setdefault(part, {})
+            if isinstance(child, list) and isinstance(path[i + 1], str):
+                # the object form of a list-or-object key (shoulder), its defaults written out
+                props = load_yaml(SCHEMA)["properties"]["trials"]["additionalProperties"]["properties"]
+                defaults = {
+                    k: copy.deepcopy(v["default"])
+                    for k, v in props[part]["properties"].items()
+                    if "default" in v
+                }
+                child = node[part] = {"labels": child, **defaults}
+            node = child
         else:
             node = node[part]
     node[path[-1]] = value
@@ -324,8 +335,12 @@ def _schema() -> dict:
     return load_yaml(SCHEMA)
 
 
-SETTINGS = [CleaningSettings, LowpassSettings, OCPSettings, SolverSettings, TrialConfig]
-OPTIONAL = {("TrialConfig", "format"), ("TrialConfig", "truth")}  # absent means "not given"
+SETTINGS = [CleaningSettings, LowpassSettings, OCPSettings, SolverSettings, ShoulderSpec, TrialConfig]
+OPTIONAL = {
+    ("TrialConfig", "format"),
+    ("TrialConfig", "truth"),
+    ("TrialConfig", "shoulder_spec"),
+}  # absent: not given
 
 
 @pytest.mark.parametrize("cls", SETTINGS, ids=lambda c: c.__name__)

@@ -174,6 +174,20 @@ def validate_config(
                 file=file,
                 field=f"trials.{name}.window",
             )
+        shoulder = trial["shoulder"]
+        if (
+            isinstance(shoulder, Mapping)
+            and shoulder["centre"] == "sphere_fit"
+            and len(shoulder["labels"]) < 3
+        ):
+            raise ConfigError(
+                f"shoulder.centre sphere_fit needs three or more labels of one rigid cluster (the "
+                f"cluster's frame is fitted per frame); got {len(shoulder['labels'])}: "
+                f"{', '.join(map(str, shoulder['labels']))}",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.shoulder.labels",
+            )
         seen: dict[str, str] = {}
         for marker in MODEL_MARKERS:
             label = trial["markers"][marker]
@@ -253,6 +267,50 @@ class CleaningSettings:
 
 
 @dataclass(frozen=True)
+class ShoulderSpec:
+    """Where the shoulder centre is and whether it moves (the object form of ``shoulder``).
+
+    Attributes
+    ----------
+    mode
+        ``fixed`` (one point in space, the paper) or ``moving`` (the shoulder centre s(t) is
+        prescribed frame by frame; docs/method.md#moving-shoulder).
+    centre
+        ``centroid`` of the labels or ``sphere_fit`` (the functional centre in the labels'
+        cluster frame, :mod:`armocap.preprocess.shoulder`).
+    offset
+        Added to the fitted centre in the cluster's frame (m), sphere_fit only.
+    max_residual
+        Largest RMS residual of the sphere fit (m).
+    min_spread_deg
+        Least angular spread of the elbow centre about the fitted centre (degrees).
+    """
+
+    mode: str
+    centre: str
+    offset: tuple[float, float, float]
+    max_residual: float
+    min_spread_deg: float
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> ShoulderSpec:
+        """From a validated ``shoulder`` object (every key present: the schema fills defaults)."""
+        return cls(
+            mode=str(d["mode"]),
+            centre=str(d["centre"]),
+            offset=tuple(float(x) for x in d["offset"]),  # type: ignore[arg-type]
+            max_residual=float(d["max_residual"]),
+            min_spread_deg=float(d["min_spread_deg"]),
+        )
+
+
+def shoulder_labels(entry: Any) -> tuple[str, ...]:
+    """The labels of a trial's ``shoulder`` entry, in its list or object form."""
+    labels = entry["labels"] if isinstance(entry, Mapping) else entry
+    return tuple(str(x) for x in labels)
+
+
+@dataclass(frozen=True)
 class TrialConfig:
     """One trial's settings (the ``trials.<name>`` entry, with defaults filled in).
 
@@ -271,6 +329,17 @@ class TrialConfig:
     shoulder_max_motion: float | None
     format: str | None = None  # absent: from the extension
     truth: Path | None = None  # absent: no ground truth
+    shoulder_spec: ShoulderSpec | None = None  # absent (the list form): a fixed centroid
+
+    @property
+    def shoulder_mode(self) -> str:
+        """``fixed`` or ``moving`` (the list form of ``shoulder`` is fixed)."""
+        return "fixed" if self.shoulder_spec is None else self.shoulder_spec.mode
+
+    @property
+    def shoulder_centre(self) -> str:
+        """``centroid`` or ``sphere_fit`` (the list form of ``shoulder`` is the centroid)."""
+        return "centroid" if self.shoulder_spec is None else self.shoulder_spec.centre
 
     @classmethod
     def from_dict(cls, name: str, d: Mapping[str, Any], root: str | Path = ".") -> TrialConfig:
@@ -293,7 +362,10 @@ class TrialConfig:
                 file=resolve(d["file"]),
                 window=(float(d["window"][0]), float(d["window"][1])),
                 markers={m: str(d["markers"][m]) for m in MODEL_MARKERS},
-                shoulder=tuple(str(s) for s in d["shoulder"]),
+                shoulder=shoulder_labels(d["shoulder"]),
+                shoulder_spec=(
+                    ShoulderSpec.from_dict(d["shoulder"]) if isinstance(d["shoulder"], Mapping) else None
+                ),
                 vertical=str(d["vertical"]),
                 height=float(d["subject"]["height"]),
                 mass=float(d["subject"]["mass"]),

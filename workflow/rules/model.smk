@@ -5,6 +5,7 @@ rule personalise:
     """The personalised arm (geometry from frame 0, inertia from de Leva 1996): model.json."""
     input:
         clean="results/{trial}/markers_clean.tsv",
+        summary="results/{trial}/cleaning.json",
     output:
         model="results/{trial}/model.json",
     log:
@@ -105,6 +106,22 @@ rule verify_mechanics:
             labels={"trial": "{trial}", "item": "order of convergence"},
         ),
         convergence_svg="results/{trial}/checks/convergence.svg",
+        moving_series="results/{trial}/checks/moving_base.tsv",
+        moving_summary=report(
+            "results/{trial}/checks/moving_base.json",
+            caption="../../report/checks_moving_base_summary.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "moving shoulder checks (summary)"},
+        ),
+        moving_png=report(
+            "results/{trial}/checks/moving_base.png",
+            caption="../../report/checks_moving_base.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "moving shoulder checks"},
+        ),
+        moving_svg="results/{trial}/checks/moving_base.svg",
     log:
         "results/{trial}/logs/verify_mechanics.log",
     benchmark:

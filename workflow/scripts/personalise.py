@@ -1,5 +1,8 @@
 """Rule personalise: build the personalised arm from the first clean frame and write model.json."""
 
+import json
+from pathlib import Path
+
 from armocap.config import TrialConfig
 from armocap.io.tables import read_clean
 from armocap.model.personalise import personalise
@@ -9,7 +12,9 @@ sm = snakemake
 
 with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
     trial = TrialConfig.from_dict(sm.params.trial, sm.params.entry)
-    model = personalise(read_clean(sm.input.clean), trial)
+    # the cleaning summary's shoulder record (mode, source, a sphere fit) goes into the model
+    record = json.loads(Path(sm.input.summary).read_text()).get("shoulder")
+    model = personalise(read_clean(sm.input.clean), trial, shoulder_record=record)
     for name, length in model.info["segment_lengths_m"].items():
         log.info(
             "%s: length %.4f m, mass %.3f kg",
@@ -17,9 +22,16 @@ with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
             length,
             next(b.mass for b in model.bodies if b.name == name),
         )
-    log.info(
-        "shoulder motion within the window: %.1f mm (limit %s)",
-        1000 * model.info["shoulder_motion_max_m"],
-        "none" if trial.shoulder_max_motion is None else f"{1000 * trial.shoulder_max_motion:.0f} mm",
-    )
+    if trial.shoulder_mode == "moving":
+        log.info(
+            "moving shoulder (%s): it moves up to %.1f mm from its first position within the window",
+            model.shoulder_source,
+            1000 * model.info["shoulder_motion_max_m"],
+        )
+    else:
+        log.info(
+            "shoulder motion within the window: %.1f mm (limit %s)",
+            1000 * model.info["shoulder_motion_max_m"],
+            "none" if trial.shoulder_max_motion is None else f"{1000 * trial.shoulder_max_motion:.0f} mm",
+        )
     model.to_json(sm.output.model)

@@ -29,6 +29,7 @@ scaled by the subject's height over de Leva's mean male stature (1.741 m).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -137,15 +138,17 @@ def shoulder_motion(clean: pd.DataFrame, shoulder: np.ndarray, trial: TrialConfi
         return float("nan")
     k = int(np.nanargmax(dist))
     worst = float(dist[k])
-    limit = trial.shoulder_max_motion
+    limit = trial.shoulder_max_motion if trial.shoulder_mode == "fixed" else None  # moving: it may
     if limit is not None and worst > limit:
         raise DataError(
             f"the shoulder moves {1000 * worst:.0f} mm from its first position within the window "
-            f"(largest at frame {k}, t = {clean['t'].iloc[k]:.3f} s); the model's shoulder is fixed in "
-            f"space and the limit is {1000 * limit:.0f} mm. Choose shoulder labels on the acromion or "
-            "thorax of a seated subject, a window in which the trunk is still, or raise "
-            f"trials.{trial.name}.shoulder_max_motion (null: no check) knowing that the arm's angles "
-            "will absorb the motion",
+            f"(largest at frame {k}, t = {clean['t'].iloc[k]:.3f} s); in shoulder mode 'fixed' the "
+            f"model's shoulder is one point in space and the limit is {1000 * limit:.0f} mm. If the trunk "
+            f"moves, set trials.{trial.name}.shoulder to {{labels: [...], mode: moving}} so that the "
+            "shoulder follows its measured centre (docs/method.md#moving-shoulder); otherwise choose "
+            "shoulder labels on the acromion or thorax of a seated subject, a window in which the trunk "
+            f"is still, or raise trials.{trial.name}.shoulder_max_motion (null: no check) knowing that "
+            "the arm's angles will absorb the motion",
             trial=trial.name,
             file=str(trial.file),
             field=f"trials.{trial.name}.shoulder_max_motion",
@@ -153,8 +156,35 @@ def shoulder_motion(clean: pd.DataFrame, shoulder: np.ndarray, trial: TrialConfi
     return worst
 
 
-def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> ArmModel:
+def _shoulder_rule(trial: TrialConfig) -> str:
+    """How the model's shoulder was found, for ``info.rules``."""
+    if trial.shoulder_spec is None:
+        return "centroid of the shoulder labels, frame 0"
+    what = (
+        "centroid of the shoulder labels"
+        if trial.shoulder_centre == "centroid"
+        else "sphere fit of the elbow centre in the shoulder cluster's frame"
+    )
+    if trial.shoulder_mode == "moving":
+        return f"{what}, every frame (a prescribed, moving shoulder centre)"
+    return f"{what}, frame 0"
+
+
+def personalise(
+    clean: pd.DataFrame,
+    trial: TrialConfig,
+    *,
+    frame: int = 0,
+    shoulder_record: dict[str, Any] | None = None,
+) -> ArmModel:
     """Build the personalised model from one frame of the clean table (default: the first).
+
+    The shoulder centre is the clean table's ``shoulder_x..z`` at that frame: the labels'
+    centroid, or the sphere fit's centre (cleaning decides, ``trials.<name>.shoulder.centre``).
+    With ``shoulder.mode: moving`` the model's shoulder follows the clean table's centre s(t)
+    (docs/method.md#moving-shoulder): the model records the mode, the source of s and the
+    cleaning summary's ``shoulder`` record (``shoulder_record``: the sphere fit's radius,
+    residual and frames), and the fixed shoulder's motion limit does not apply.
 
     Raises
     ------
@@ -208,7 +238,7 @@ def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> A
         "elbow_breadth_m": elbow_breadth,
         "wrist_breadth_m": wrist_breadth,
         "rules": {
-            "shoulder": "centroid of the shoulder labels, frame 0",
+            "shoulder": _shoulder_rule(trial),
             "elbow": "midpoint of el_in and el_out; flexion axis el_out - el_in",
             "wrist": "midpoint of wr_th and wr_pi; flexion axis wr_th - wr_pi",
             "hand_axis": "wrist centre towards the hand marker",
@@ -216,6 +246,10 @@ def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> A
             "hand length scaled by height",
         },
     }
+    if trial.shoulder_spec is not None:  # the object form: what the shoulder is, on record
+        info["shoulder"] = {"mode": trial.shoulder_mode, "centre": trial.shoulder_centre}
+        info["shoulder"] |= dict(shoulder_record or {})
+    source = str((shoulder_record or {}).get("source", trial.shoulder_centre))
     try:
         return from_geometry(
             shoulder=shoulder,
@@ -237,6 +271,8 @@ def personalise(clean: pd.DataFrame, trial: TrialConfig, *, frame: int = 0) -> A
                 "Gail et al., section 4.1 (personalisation from frame 0)",
             ),
             info=info,
+            shoulder_mode=trial.shoulder_mode,
+            shoulder_source=source if trial.shoulder_mode == "moving" else "",
         )
     except DataError as error:  # a zero-length axis: name the markers it is built from
         what = error.field or ""

@@ -70,6 +70,7 @@ class CleaningReport:
     labels: dict[str, str] = field(default_factory=dict)
     swap_check: dict[str, dict[str, float]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    shoulder: dict[str, Any] | None = None  # the shoulder's object form: mode, centre, a sphere fit
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -100,6 +101,8 @@ class CleaningReport:
             "labels": dict(self.labels),
             "swap_check": {pair: dict(v) for pair, v in self.swap_check.items()},
             "notes": list(self.notes),
+            # only for the object form of shoulder: the list form's summary is the paper pipeline's
+            **({} if self.shoulder is None else {"shoulder": dict(self.shoulder)}),
         }
 
     def lines(self) -> list[str]:
@@ -131,6 +134,17 @@ class CleaningReport:
                 f"({jump_pair}), largest turn {turn:.1f} degrees ({turn_pair}) per sample"
             )
         out.append(f"low-pass: {self.lowpass}")
+        if self.shoulder is not None:
+            out.append(f"shoulder: mode {self.shoulder['mode']}, centre {self.shoulder['source']}")
+            fit = self.shoulder.get("sphere_fit")
+            if fit is not None:
+                out.append(
+                    f"sphere fit: radius {1000 * fit['radius_m']:.1f} mm, RMS residual "
+                    f"{1000 * fit['rms_residual_m']:.2f} mm (max {1000 * fit['max_residual_m']:.2f} mm), "
+                    f"{fit['n_frames']} frames, spread {fit['spread_deg']:.1f} degrees, cluster fit RMS "
+                    f"at most {1000 * fit['cluster_rms_max_m']:.2f} mm, {fit['n_frames_no_pose']} frames "
+                    "without a cluster pose"
+                )
         out.append(
             f"shoulder centre spread over the window (max distance from its mean): {1000 * self.shoulder_spread_m:.2f} mm"
         )
@@ -513,6 +527,145 @@ def _window_times(
     return t, 0.0
 
 
+def _clean_series(
+    raw: np.ndarray,
+    name: str,
+    label: str,
+    field_name: str,
+    times: np.ndarray,
+    first_w: int,
+    last_w: int,
+    rate: float,
+    trial: TrialConfig,
+    settings: CleaningSettings,
+    report: CleaningReport,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One position series (n, 3) of the recording: gaps found, checked, filled; optional low-pass.
+
+    Returns the cleaned series and its filled flags (n,), int8; the gaps go into ``report``.
+    """
+    x = raw.copy()
+    if np.isnan(x[first_w : last_w + 1]).any(axis=1).all():
+        raise DataError(
+            f"marker '{name}' (label '{label}') is missing for the whole window "
+            f"{trial.window[0]:g}-{trial.window[1]:g} s",
+            trial=trial.name,
+            file=trial.file,
+            field=field_name,
+        )
+    flag = np.zeros(len(x), dtype=np.int8)
+    for first, last in nan_runs(np.isnan(x).any(axis=1)):
+        x[first : last + 1] = np.nan  # a partly missing sample counts as missing
+        gap = dict(
+            marker=name,
+            label=label,
+            first_frame=first,
+            last_frame=last,
+            t_first=float(times[first]),
+            t_last=float(times[last]),
+        )
+        if last < first_w or first > last_w:
+            report.gaps.append(Gap(**gap, action="outside window"))
+            continue
+        length_s = (last - first + 1) / rate
+        if settings.gap_fill == "none":
+            report.gaps.append(Gap(**gap, action="left open"))
+            continue
+        if length_s > settings.max_gap + 1e-9:
+            raise DataError(
+                f"gap of marker '{name}' (label '{label}') at frames {first}-{last} "
+                f"({times[first]:.3f}-{times[last]:.3f} s, {last - first + 1} samples = {length_s:.3f} s) "
+                f"is longer than the maximum fillable gap {settings.max_gap:g} s; raise "
+                f"cleaning.max_gap, set cleaning.gap_fill: none to leave it open, or shorten the window",
+                trial=trial.name,
+                file=trial.file,
+                field=field_name,
+            )
+        if first == 0 or last == len(x) - 1:
+            report.gaps.append(Gap(**gap, action="left open (no data on one side)"))
+            continue
+        x[first : last + 1] = _fill_gap(times, x, first, last, settings.gap_fill)
+        flag[first : last + 1] = 1
+        report.gaps.append(Gap(**gap, action=f"filled ({settings.gap_fill})"))
+    if settings.lowpass.enabled:
+        x, skipped = _lowpass(x, rate, settings.lowpass.cutoff_hz, settings.lowpass.order)
+        if skipped:
+            report.notes.append(f"{name}: {skipped} run(s) too short to low-pass, left unfiltered")
+    return x, flag
+
+
+def _centroid(
+    series: dict[str, np.ndarray], n_labels: int, sl: slice, trial: TrialConfig, report: CleaningReport
+) -> np.ndarray:
+    """The shoulder labels' centroid over the window (n, 3), over the labels present per frame."""
+    shoulder = np.stack([series[f"shoulder[{i}]"][sl] for i in range(n_labels)])
+    present = ~np.isnan(shoulder).any(axis=2, keepdims=True)  # (n_labels, n, 1)
+    count = present.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        centre = np.where(present, shoulder, 0.0).sum(axis=0) / count
+    if np.isnan(centre).any():
+        raise DataError(
+            "the shoulder centre is undefined at some frames (all shoulder labels missing)",
+            trial=trial.name,
+            file=trial.file,
+            field="shoulder",
+        )
+    if np.isnan(shoulder).any():
+        report.notes.append("shoulder centroid taken over the labels present where some were missing")
+    return centre
+
+
+def _functional_shoulder(
+    raw: dict[str, np.ndarray],
+    labels: list[str],
+    times: np.ndarray,
+    first_w: int,
+    last_w: int,
+    rate: float,
+    trial: TrialConfig,
+    settings: CleaningSettings,
+    report: CleaningReport,
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """The sphere-fit shoulder centre (:mod:`armocap.preprocess.shoulder`) over the recording.
+
+    The fit uses every frame of the recording in which the cluster has a pose and both
+    epicondyles are present (raw positions); the centre's path, undefined where the cluster has
+    no pose, is then cleaned like a marker: a gap longer than ``max_gap`` within the window is an
+    error naming the cluster's labels, a shorter one is filled, and the low-pass applies.
+    """
+    from armocap.preprocess.shoulder import functional_centre
+
+    spec = trial.shoulder_spec
+    assert spec is not None
+    cluster = np.stack([raw[f"shoulder[{i}]"] for i in range(len(labels))], axis=1)
+    elbow = 0.5 * (raw["el_in"] + raw["el_out"])
+    context = {"trial": trial.name, "file": trial.file, "field": f"trials.{trial.name}.shoulder"}
+    centre = functional_centre(
+        cluster,
+        elbow,
+        offset=spec.offset,
+        max_residual=spec.max_residual,
+        min_spread_deg=spec.min_spread_deg,
+        context=context,
+    )
+    label = f"sphere fit in {', '.join(labels)}"
+    path, _ = _clean_series(
+        np.array(centre.path), "shoulder", label, "shoulder.labels", times, first_w, last_w, rate, trial,
+        settings, report,
+    )  # fmt: skip
+    if np.isnan(path[first_w : last_w + 1]).any():
+        raise DataError(
+            f"the shoulder centre ({label}) is undefined at some frames of the window (the cluster "
+            "has no pose there and its gaps were left open): set cleaning.gap_fill to cubic or "
+            "linear, or choose a window in which the cluster is complete",
+            trial=trial.name,
+            file=trial.file,
+            field="shoulder.labels",
+        )
+    source = f"sphere fit of the elbow centre in the frame of the cluster {', '.join(labels)}"
+    return path, {"source": source, "sphere_fit": centre.to_dict()}
+
+
 def clean_recording(
     rec: Recording, trial: TrialConfig, settings: CleaningSettings
 ) -> tuple[pd.DataFrame, CleaningReport]:
@@ -552,57 +705,15 @@ def clean_recording(
     labels = [resolved[name] for name in names]
     positions = rec.positions(labels)
     raw = {name: positions[:, j, :] for j, name in enumerate(names)}
-    for j, (name, label) in enumerate(zip(names, labels)):
-        x = positions[:, j, :].copy()
+    # a sphere fit's labels are one rigid cluster: its pose, not each label, is what must be present
+    sphere = trial.shoulder_centre == "sphere_fit"
+    for name, label in zip(names, labels):
+        if sphere and name.startswith("shoulder"):
+            continue
         field_name = f"markers.{name}" if name in MODEL_MARKERS else "shoulder"
-        if np.isnan(x[first_w : last_w + 1]).any(axis=1).all():
-            raise DataError(
-                f"marker '{name}' (label '{label}') is missing for the whole window "
-                f"{trial.window[0]:g}-{trial.window[1]:g} s",
-                trial=trial.name,
-                file=trial.file,
-                field=field_name,
-            )
-        flag = np.zeros(len(x), dtype=np.int8)
-        for first, last in nan_runs(np.isnan(x).any(axis=1)):
-            x[first : last + 1] = np.nan  # a partly missing sample counts as missing
-            gap = dict(
-                marker=name,
-                label=label,
-                first_frame=first,
-                last_frame=last,
-                t_first=float(times[first]),
-                t_last=float(times[last]),
-            )
-            if last < first_w or first > last_w:
-                report.gaps.append(Gap(**gap, action="outside window"))
-                continue
-            length_s = (last - first + 1) / rec.rate
-            if settings.gap_fill == "none":
-                report.gaps.append(Gap(**gap, action="left open"))
-                continue
-            if length_s > settings.max_gap + 1e-9:
-                raise DataError(
-                    f"gap of marker '{name}' (label '{label}') at frames {first}-{last} "
-                    f"({times[first]:.3f}-{times[last]:.3f} s, {last - first + 1} samples = {length_s:.3f} s) "
-                    f"is longer than the maximum fillable gap {settings.max_gap:g} s; raise "
-                    f"cleaning.max_gap, set cleaning.gap_fill: none to leave it open, or shorten the window",
-                    trial=trial.name,
-                    file=trial.file,
-                    field=field_name,
-                )
-            if first == 0 or last == len(x) - 1:
-                report.gaps.append(Gap(**gap, action="left open (no data on one side)"))
-                continue
-            x[first : last + 1] = _fill_gap(times, x, first, last, settings.gap_fill)
-            flag[first : last + 1] = 1
-            report.gaps.append(Gap(**gap, action=f"filled ({settings.gap_fill})"))
-        if settings.lowpass.enabled:
-            x, skipped = _lowpass(x, rec.rate, settings.lowpass.cutoff_hz, settings.lowpass.order)
-            if skipped:
-                report.notes.append(f"{name}: {skipped} run(s) too short to low-pass, left unfiltered")
-        series[name] = x
-        filled[name] = flag
+        series[name], filled[name] = _clean_series(
+            raw[name], name, label, field_name, times, first_w, last_w, rec.rate, trial, settings, report
+        )
     # on the raw positions, after the gaps were checked (a longer gap is the first problem)
     shoulder_pairs = [
         (f"shoulder[{i}]", f"shoulder[{j}]", "shoulder")
@@ -617,20 +728,22 @@ def clean_recording(
     if settings.lowpass.enabled:
         report.lowpass = f"zero-lag Butterworth, order {settings.lowpass.order} (x2 passes), cut-off {settings.lowpass.cutoff_hz:g} Hz"
     sl = slice(first_w, last_w + 1)
-    shoulder = np.stack([series[f"shoulder[{i}]"][sl] for i in range(len(trial.shoulder))])
-    present = ~np.isnan(shoulder).any(axis=2, keepdims=True)  # (n_labels, n, 1)
-    count = present.sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        shoulder_centre = np.where(present, shoulder, 0.0).sum(axis=0) / count
-    if np.isnan(shoulder_centre).any():
-        raise DataError(
-            "the shoulder centre is undefined at some frames (all shoulder labels missing)",
-            trial=trial.name,
-            file=trial.file,
-            field="shoulder",
+    shoulder_labels = [resolved[f"shoulder[{i}]"] for i in range(len(trial.shoulder))]
+    if sphere:
+        shoulder_centre, record = _functional_shoulder(
+            raw, shoulder_labels, times, first_w, last_w, rec.rate, trial, settings, report
         )
-    if np.isnan(shoulder).any():
-        report.notes.append("shoulder centroid taken over the labels present where some were missing")
+        shoulder_centre = shoulder_centre[sl]
+    else:
+        shoulder_centre = _centroid(series, len(trial.shoulder), sl, trial, report)
+        record = {"source": f"centroid of {', '.join(shoulder_labels)}"}
+    if trial.shoulder_spec is not None:
+        report.shoulder = {
+            "mode": trial.shoulder_mode,
+            "centre": trial.shoulder_centre,
+            "labels": shoulder_labels,
+        }
+        report.shoulder |= record
     report.shoulder_spread_m = float(
         np.linalg.norm(shoulder_centre - shoulder_centre.mean(axis=0), axis=1).max()
     )
