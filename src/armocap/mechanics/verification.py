@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
+from armocap.errors import ArmocapError
 from armocap.mechanics.dnsm import Mechanics, build_mechanics
 from armocap.mechanics.simulate import SimResult, random_velocity, simulate
 from armocap.model.arm import N_DOF, N_Q, ArmModel
@@ -124,6 +125,29 @@ def _momentum_drift(series: pd.DataFrame, axis: np.ndarray | None = None) -> flo
     return float(size.max() / np.linalg.norm(ang[0]))
 
 
+def _passive_run(
+    mech: Mechanics,
+    q0: np.ndarray,
+    taus: np.ndarray,
+    v0: np.ndarray,
+    tol: float,
+    what: str,
+    h: float,
+    seed: int,
+) -> SimResult:
+    """simulate(), with a failure that says which run it was and which settings to change."""
+    try:
+        return simulate(mech, q0, taus, v0=v0, tol=tol)
+    except ArmocapError as exc:
+        raise ArmocapError(
+            f"mechanics check {what} at h = {h:g} s (seed {seed}) lost its solution: {exc.message}. The "
+            "passive arm from random joint rates is chaotic, and on some arms and seeds its light hand "
+            "outruns the step; this is a limit of the test run, not of the solves: set "
+            "mechanics_checks.seed to another value or mechanics_checks.h smaller",
+            field="mechanics_checks.h",
+        ) from exc
+
+
 def run_checks(
     model: ArmModel,
     *,
@@ -194,14 +218,14 @@ def run_checks(
     # (a) free motion: no gravity, no torque
     n_free = int(round(duration / h))
     zeros = np.zeros((n_free, N_DOF))
-    sim_a = simulate(mech_free, q0, zeros, v0=v0, tol=tol)
+    sim_a = _passive_run(mech_free, q0, zeros, v0, tol, "(a) free motion without gravity", h, seed)
     ser_a = step_series(mech_free, sim_a, zeros, p0)
 
     # (b) the same initial state with gravity
     mech_grav = build_mechanics(model, h_grav)
     n_grav = int(round(duration / h_grav))
     zeros_b = np.zeros((n_grav, N_DOF))
-    sim_b = simulate(mech_grav, q0, zeros_b, v0=v0, tol=tol)
+    sim_b = _passive_run(mech_grav, q0, zeros_b, v0, tol, "(b) free motion with gravity", h_grav, seed)
     ser_b = step_series(mech_grav, sim_b, zeros_b, p0)
 
     # (c) step-size study: gravity and a smooth torque, sampled at the interval midpoints

@@ -15,7 +15,7 @@ import pandas as pd
 from armocap.errors import DataError
 from armocap.plots.style import apply_style
 
-__all__ = ["plot_constraints", "plot_convergence", "plot_energy", "plot_momentum"]
+__all__ = ["plot_constraints", "plot_convergence", "plot_energy", "plot_momentum", "plot_moving_base"]
 
 CASE_LABELS = {"no_gravity": "(a) no gravity", "gravity": "(b) gravity"}
 CASE_COLOURS = {"no_gravity": "C0", "gravity": "C1"}
@@ -138,5 +138,49 @@ def plot_convergence(convergence: pd.DataFrame, trial: str) -> plt.Figure:
     horizon = float(convergence["steps"].iloc[0] * h[0])
     ax.set_title(f"{trial}: error after {horizon:g} s, gravity and a smooth torque", fontsize=10)
     ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_moving_base(series: pd.DataFrame, summary: dict, trial: str) -> plt.Figure:
+    """The moving shoulder's checks: the energy balance on a swaying base, and the exact cases.
+
+    Top: the arm's energy change E - E_0, the base's work W and the balance error E - E_0 - W
+    over time (``moving_base.tsv``), with the fixed shoulder's energy error from the same start
+    for scale.  Bottom: the largest torque difference between the moving and the fixed inverse
+    dynamics of the Galilean and the equivalence case, against the torque's size (log scale;
+    ``moving_base.json``): round-off, not the method's error.
+    """
+    apply_style()
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(6.5, 5.2), gridspec_kw={"height_ratios": [3, 2]})
+    t = series["t"].to_numpy(dtype=float)
+    ax.plot(t, series["E_change"], color="C0", lw=1.2, label=r"$E - E_0$ (moving base)")
+    ax.plot(t, series["base_work"], color="C1", lw=1.2, ls="--", label="base work W")
+    ax.plot(t, series["balance_error"], color="C3", lw=1.2, label=r"balance error $E - E_0 - W$")
+    ax.plot(t, series["E_change_fixed"], color="0.5", lw=0.9, label=r"$E - E_0$, fixed shoulder (scale)")
+    eb = summary["energy_balance"]
+    ax.set_title(
+        f"torque-free arm on a base swaying {1000 * eb['amplitude_m']:g} mm at {eb['frequency_hz']:g} Hz: "
+        f"balance error {eb['max_balance_error_J']:.2e} J at h, order {eb['observed_order']:.2f}",
+        fontsize=8.5,
+        loc="left",
+    )
+    ax.axhline(0.0, color="0.4", lw=0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("J")
+    ax.legend(loc="best", fontsize=7)
+    cases = [("galilean", "constant velocity"), ("equivalence", "constant acceleration vs g - a")]
+    values = [max(summary[c]["max_torque_difference_Nm"], ROUND_OFF) for c, _ in cases]
+    scale = [summary[c]["max_torque_Nm"] for c, _ in cases]
+    y = np.arange(len(cases))
+    bx.barh(y, values, color="C2", label="max |torque (moving) - torque (fixed)|")
+    bx.scatter(scale, y, color="k", marker="|", s=200, label="max |torque|")
+    bx.set_yticks(y, [f"{label}" for _, label in cases], fontsize=8)
+    bx.set_xscale("log")
+    bx.set_xlim(1e-16, 10.0)
+    bx.set_xlabel("N m")
+    bx.legend(loc="lower right", fontsize=7)
+    bx.set_title("exact cases: the moving base gives the fixed shoulder's torques", fontsize=8.5, loc="left")
+    fig.suptitle(f"{trial}: checks of the moving shoulder", fontsize=10)
     fig.tight_layout()
     return fig
