@@ -60,7 +60,7 @@ def build_with_derivatives(model: ArmModel) -> Mechanics:
     lam, mu = ca.SX.sym("lam", N_DOF), ca.SX.sym("mu", N_Q)
     x = ca.vertcat(qp, q, qn, tp, t, u)
     r = mech.del_residual(qp, q, qn, tp, t)
-    c = qn - mech.reparametrise(u, q, mech.shoulder_point)
+    c = qn - mech.reparametrise(u, q, mech.shoulder_point, mech.shoulder_point)
     lagr = ca.dot(lam, r) + ca.dot(mu, c)
     f = ca.Function("derivs", [x, lam, mu], [ca.jacobian(ca.vertcat(r, c), x), ca.hessian(lagr, x)[0]])
     f(np.zeros(x.shape[0]), np.zeros(N_DOF), np.zeros(N_Q))  # force construction

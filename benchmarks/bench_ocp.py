@@ -43,7 +43,7 @@ import numpy as np
 from armocap import config as armocap_config
 from armocap.config import CleaningSettings, TrialConfig, merged_cleaning
 from armocap.files import write_tsv_atomic
-from armocap.io.tables import measured_marker_array
+from armocap.io.tables import measured_marker_array, shoulder_path
 from armocap.mechanics.dnsm import build_mechanics
 from armocap.mechanics.ik import solve_ik
 from armocap.mechanics.tables import ik_table, reorder_markers, time_step
@@ -83,11 +83,12 @@ def prepare_trial(
     entry = {**cfg["trials"][TRIAL], **dict(overrides or {})}
     trial = TrialConfig.from_dict(name, entry, ROOT)
     cleaning = merged_cleaning(cfg["cleaning"], entry)
-    clean, _ = clean_trial(trial, CleaningSettings.from_dict(cleaning))
-    model = personalise(clean, trial)
+    clean, report = clean_trial(trial, CleaningSettings.from_dict(cleaning))
+    model = personalise(clean, trial, shoulder_record=report.to_dict().get("shoulder"))
     mech = build_mechanics(model, time_step(clean["t"]))
     measured = measured_marker_array(clean, fit_filled=cleaning["fit_filled"])
-    ik = solve_ik(mech, reorder_markers(measured, mech.marker_names), q_start=model.q0)
+    shoulder = shoulder_path(clean) if mech.moving else None
+    ik = solve_ik(mech, reorder_markers(measured, mech.marker_names), q_start=model.q0, shoulder=shoulder)
     workdir.mkdir(parents=True, exist_ok=True)
     paths = {k: workdir / f"{name}_{k}" for k in ("markers_clean.tsv", "model.json", "ik.tsv")}
     write_tsv_atomic(paths["markers_clean.tsv"], clean)
@@ -193,12 +194,14 @@ def solve_once(
 ) -> SolveResult:  # fmt: skip
     """run_solve of ``problem`` at rate n with the ``init`` guess and the configured epsilon rule."""
     if guess is None:
-        guess = initial_guess(data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound)
+        guess = initial_guess(
+            data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder
+        )
     nodes = included_nodes(data.n_steps, rate)
     eps = epsilon_for(residual_per_node, nodes, settings)
     return run_solve(
         data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=rate, init=init, guess=guess,
-        epsilon=eps, settings=settings, solver=solver,
+        epsilon=eps, settings=settings, solver=solver, shoulder=data.shoulder,
     )  # fmt: skip
 
 

@@ -27,12 +27,16 @@ def true_trajectory(mech: Mechanics, n: int = 50) -> np.ndarray:
     rng = np.random.default_rng(4)
     amp, freq, phase = rng.uniform(0.01, 0.04, N_DOF), rng.uniform(0.5, 2, N_DOF), rng.uniform(0, 6, N_DOF)
     q = np.asarray(
-        mech.reparametrise(rng.uniform(-0.3, 0.3, N_DOF), mech.model.q0, mech.shoulder_point)
+        mech.reparametrise(
+            rng.uniform(-0.3, 0.3, N_DOF), mech.model.q0, mech.shoulder_point, mech.shoulder_point
+        )
     ).ravel()
     out = []
     for i in range(n):
         q = np.asarray(
-            mech.reparametrise(amp * np.sin(freq * 0.1 * i + phase), q, mech.shoulder_point)
+            mech.reparametrise(
+                amp * np.sin(freq * 0.1 * i + phase), q, mech.shoulder_point, mech.shoulder_point
+            )
         ).ravel()
         out.append(q)
     return np.array(out)
@@ -59,7 +63,11 @@ def test_recovers_known_poses_from_noise_free_markers(mech: Mechanics) -> None:
     q_prev = mech.model.q0
     for qi, ui in zip(res.q, res.u):
         assert (
-            np.abs(np.asarray(mech.reparametrise(ui, q_prev, mech.shoulder_point)).ravel() - qi).max() < 1e-14
+            np.abs(
+                np.asarray(mech.reparametrise(ui, q_prev, mech.shoulder_point, mech.shoulder_point)).ravel()
+                - qi
+            ).max()
+            < 1e-14
         )
         q_prev = qi
 

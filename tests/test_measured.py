@@ -214,7 +214,10 @@ def test_constant_guess_at_n12_is_inside_the_u_bound_and_admissible(shipped) -> 
     assert constraint_violation(mech, g.q).max() <= 1e-10  # g(q_k) = 0 at every node
     # u and q are one chain: q_k+1 = F_d(u_k+1, q_k)
     chained = np.array(
-        [np.asarray(mech.reparametrise(g.u[k], g.q[k], mech.shoulder_point)).ravel() for k in range(len(g.u))]
+        [
+            np.asarray(mech.reparametrise(g.u[k], g.q[k], mech.shoulder_point, mech.shoulder_point)).ravel()
+            for k in range(len(g.u))
+        ]
     )
     np.testing.assert_array_equal(chained, g.q[1:])
     np.testing.assert_array_equal(g.tau, 0.0)

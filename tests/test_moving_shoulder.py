@@ -58,8 +58,9 @@ def test_a_fixed_shoulder_ignores_the_shoulder_inputs() -> None:
     assert not mech.moving
     rng = np.random.default_rng(0)
     q, u = mech.model.q0, rng.uniform(-0.3, 0.3, N_DOF)
-    a = np.asarray(mech.reparametrise(u, q, mech.shoulder_point))
-    b = np.asarray(mech.reparametrise(u, q, mech.shoulder_point + 1.0))
+    xs = mech.shoulder_point
+    a = np.asarray(mech.reparametrise(u, q, xs, xs))
+    b = np.asarray(mech.reparametrise(u, q, xs - 1.0, xs + 1.0))
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(np.asarray(mech.constraints(q, 0.0)), np.asarray(mech.constraints(q, 5.0)))
 
@@ -71,7 +72,7 @@ def test_the_moving_reparametrisation_puts_the_shoulder_on_its_path() -> None:
     q, s = mech.model.q0, mech.shoulder_point
     for _ in range(50):
         s_next = s + rng.normal(0.0, 0.1, 3)  # a base step of 10 cm, far beyond a real one
-        q = np.asarray(mech.reparametrise(rng.uniform(-0.4, 0.4, N_DOF), q, s_next)).ravel()
+        q = np.asarray(mech.reparametrise(rng.uniform(-0.4, 0.4, N_DOF), q, s, s_next)).ravel()
         assert np.abs(np.asarray(mech.constraints(q, s_next))).max() < 1e-13
         np.testing.assert_allclose(mech.model.joint_centres(q)["shoulder"], s_next, atol=1e-13)
         s = s_next
@@ -80,7 +81,9 @@ def test_the_moving_reparametrisation_puts_the_shoulder_on_its_path() -> None:
 def test_the_constraint_jacobian_and_null_space_do_not_depend_on_the_base() -> None:
     fixed = build_mechanics(make_arm_model())
     mech = build_mechanics(moving(make_arm_model()))
-    q = np.asarray(fixed.reparametrise(np.full(N_DOF, 0.2), fixed.model.q0, fixed.shoulder_point)).ravel()
+    q = np.asarray(
+        fixed.reparametrise(np.full(N_DOF, 0.2), fixed.model.q0, fixed.shoulder_point, fixed.shoulder_point)
+    ).ravel()
     np.testing.assert_array_equal(
         np.asarray(mech.constraint_jacobian(q)), np.asarray(fixed.constraint_jacobian(q))
     )

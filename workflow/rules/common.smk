@@ -82,6 +82,12 @@ def clean_settings(trial):
     return {k: v for k, v in trial_cleaning(trial).items() if k != "fit_filled"}
 
 
+def shoulder_mode(trial):
+    """fixed or moving: the list form of a trial's shoulder is fixed."""
+    shoulder = config["trials"][trial]["shoulder"]
+    return shoulder["mode"] if isinstance(shoulder, dict) else "fixed"
+
+
 def trial_fit_filled(trial):
     """The trial's cleaning.fit_filled: whether gap-filled samples enter the fits (IK, the
     marker fit, eq. 5, the baseline). The only cleaning setting those rules receive."""

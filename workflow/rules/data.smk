@@ -63,9 +63,11 @@ rule clean:
 
 
 rule sta_stats:
-    """Table 1: mean and standard deviation of distances between markers on one rigid segment."""
+    """Table 1: mean and standard deviation of distances between markers on one rigid segment;
+    the figure of the shoulder centre over the window."""
     input:
         clean="results/{trial}/markers_clean.tsv",
+        summary="results/{trial}/cleaning.json",
     output:
         table=report(
             "results/{trial}/sta_distances.tsv",
@@ -83,6 +85,14 @@ rule sta_stats:
             labels={"trial": "{trial}", "item": "Table 1 (figure)"},
         ),
         svg="results/{trial}/figures/sta_distances.svg",
+        shoulder_png=report(
+            "results/{trial}/figures/shoulder_centre.png",
+            caption="../../report/shoulder_centre.rst",
+            category="{trial}",
+            subcategory="1 Data and soft-tissue artefacts",
+            labels={"trial": "{trial}", "item": "shoulder centre"},
+        ),
+        shoulder_svg="results/{trial}/figures/shoulder_centre.svg",
     log:
         "results/{trial}/logs/sta_stats.log",
     benchmark:
@@ -96,6 +106,8 @@ rule sta_stats:
     params:
         trial="{trial}",
         pairs=config["sta"]["pairs"],
+        shoulder_mode=lambda w: shoulder_mode(w.trial),
+        max_motion=lambda w: trial_entry(w.trial)["shoulder_max_motion"],
         code=script_code("sta_stats"),
     script:
         "../scripts/sta_stats.py"

@@ -1,8 +1,12 @@
-"""Rule sta_stats: Table 1 (pairwise distances on rigid segments) and its figure."""
+"""Rule sta_stats: Table 1 (pairwise distances on rigid segments), its figure, the shoulder centre's."""
+
+import json
+from pathlib import Path
 
 from armocap.files import write_tsv_atomic
 from armocap.io.tables import read_clean
 from armocap.pipeline.logs import step_log
+from armocap.plots.data import plot_shoulder_centre
 from armocap.plots.style import plot_sta_distances, save_figure
 from armocap.preprocess.sta import distance_series, distance_statistics, pairs_from_config
 
@@ -10,7 +14,8 @@ sm = snakemake
 
 with step_log(sm.log[0], f"sta_stats {sm.params.trial}") as log:
     pairs = pairs_from_config(sm.params.pairs)
-    series = distance_series(read_clean(sm.input.clean), pairs)
+    clean = read_clean(sm.input.clean)
+    series = distance_series(clean, pairs)
     stats = distance_statistics(series, pairs)
     for _, r in stats.iterrows():
         log.info(
@@ -19,3 +24,8 @@ with step_log(sm.log[0], f"sta_stats {sm.params.trial}") as log:
     write_tsv_atomic(sm.output.series, series)
     write_tsv_atomic(sm.output.table, stats)
     save_figure(plot_sta_distances(series, stats, sm.params.trial), sm.output.png, sm.output.svg)
+    summary = json.loads(Path(sm.input.summary).read_text())
+    figure = plot_shoulder_centre(
+        clean, summary, sm.params.trial, mode=sm.params.shoulder_mode, max_motion=sm.params.max_motion
+    )
+    save_figure(figure, sm.output.shoulder_png, sm.output.shoulder_svg)

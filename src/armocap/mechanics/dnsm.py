@@ -193,13 +193,15 @@ def _null_space_expr(q: ca.SX, geo: _Geometry) -> ca.SX:
     return ca.mtimes(_internal_null_space_expr(q), _external_null_space_expr(q, geo))
 
 
-def _reparametrise_expr(u: ca.SX, q: ca.SX, geo: _Geometry, s_next: ca.SX | None) -> ca.SX:
+def _reparametrise_expr(u: ca.SX, q: ca.SX, geo: _Geometry, base: tuple[ca.SX, ca.SX] | None) -> ca.SX:
     """Nodal reparametrisation q_next = F_d(u, q) (paper section 3.2; docs/method.md#reparametrisation).
 
     Upper arm: R_1 = cay(u[0:3]), d_i <- R_1 d_i, phi_1 <- X_s + R_1 (phi_1 - X_s) for the fixed
-    shoulder (``s_next`` None); for a prescribed shoulder centre, phi_1 <- s_next - R_1 d_1 rho_1,
-    so that the new pose's shoulder point is s(t_{k+1}) exactly, whatever q's was (every body
-    moves with the base on top of the rotation; docs/method.md#moving-shoulder).
+    shoulder (``base`` None); for a prescribed shoulder centre, ``base`` = (s_k, s_k+1) and
+    phi_1 <- s_k+1 + R_1 (phi_1 - s_k): every body moves with the base by s_k+1 - s_k on top of
+    the rotation about the shoulder point, so a pose whose shoulder point is s_k goes to one whose
+    shoulder point is s_k+1 (docs/method.md#moving-shoulder).  The same form as the fixed
+    shoulder's, so that the NLP's Jacobian has the same sparsity (the solver's work is the same).
     Forearm: R_2 = R_1 cay(u[3] n_a) cay(u[4] n_b) with the elbow axes n_a, n_b taken (world) at
     q, d_i <- R_2 d_i, phi_2 from the elbow's spherical constraint.  Hand: R_3 = R_2
     cay(u[5] n_a) cay(u[6] n_b) with the wrist axes at q, phi_3 from the wrist's constraint.
@@ -216,10 +218,10 @@ def _reparametrise_expr(u: ca.SX, q: ca.SX, geo: _Geometry, s_next: ca.SX | None
         [r2, _cayley_sx(u[5] * ca.mtimes(d2, geo.na_w)), _cayley_sx(u[6] * ca.mtimes(d3, geo.nb_w))]
     )
     f1, f2, f3 = ca.mtimes(r1, d1), ca.mtimes(r2, d2), ca.mtimes(r3, d3)
-    if s_next is None:
+    if base is None:
         phi1 = geo.x_s + ca.mtimes(r1, _phi(q, 0) - geo.x_s)
     else:
-        phi1 = s_next - ca.mtimes(f1, geo.s_1)
+        phi1 = base[1] + ca.mtimes(r1, _phi(q, 0) - base[0])
     phi2 = phi1 + ca.mtimes(f1, geo.e_1) - ca.mtimes(f2, geo.e_2)
     phi3 = phi2 + ca.mtimes(f2, geo.w_2) - ca.mtimes(f3, geo.w_3)
     return _pack([phi1, phi2, phi3], [f1, f2, f3])
@@ -273,14 +275,14 @@ class Mechanics:
     ``constraints``          q, s -> g (29)
     ``constraint_jacobian``  q -> G (29x36)
     ``null_space``           q -> P (36x7)
-    ``reparametrise``        u, q, s_next -> q_next (36)                   (F_d)
-    ``reparametrise_jacobian`` u, q, s_next -> q_next (36), dq_du (36x7) (F_d and dF_d/du)
+    ``reparametrise``        u, q, s, s_next -> q_next (36)                (F_d)
+    ``reparametrise_jacobian`` u, q, s, s_next -> q_next (36), dq_du (36x7) (F_d, dF_d/du)
     ``input_matrix``         q -> BT (36x7)                                (B^T)
     ``discrete_lagrangian``  q, q_next -> L_d (1)                          (J s)
     ``del_residual``         q_prev, q, q_next, tau_prev, tau -> r (7)     (eq. 2, N m s)
     ``start_residual``       q0, q1, tau0, p0 -> r (7)                     (discrete Legendre)
-    ``del_step``             u, q_prev, q, tau_prev, tau, s_next -> r (7), dr_du (7x7), q_next (36)
-    ``start_step``           u, q0, tau0, p0, s_next -> r (7), dr_du (7x7), q_next (36)
+    ``del_step``             u, q_prev, q, tau_prev, tau, s, s_next -> r (7), dr_du (7x7), q_next (36)
+    ``start_step``           u, q0, tau0, p0, s, s_next -> r (7), dr_du (7x7), q_next (36)
     ``marker_positions``     q -> m (3 n_markers, stacked x, y, z per marker in marker_names order)
     ``joint_centres``        q -> shoulder, elbow, wrist (3 each)
     ``energy``               q, q_next -> T, V, E (1 each, J)
@@ -429,7 +431,7 @@ def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
     assert g.shape[0] == N_CONSTRAINTS
     p_mat = _null_space_expr(q, geo)
     bt = _input_matrix_expr(q, geo)
-    f_d = _reparametrise_expr(u, q, geo, s_next if moving else None)
+    f_d = _reparametrise_expr(u, q, geo, (s, s_next) if moving else None)
 
     def lag(a: ca.SX, b: ca.SX) -> ca.SX:
         return _discrete_lagrangian_expr(a, b, mdiag, wgrav, h)
@@ -454,13 +456,13 @@ def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
     r_del_u = ca.substitute(r_del, q_next, f_d)
     r_start_u = ca.substitute(r_start, q_next, f_d)
     del_step = f(
-        "del_step", [u, q_prev, q, tau_prev, tau, s_next],
+        "del_step", [u, q_prev, q, tau_prev, tau, s, s_next],
         [r_del_u, ca.densify(ca.jacobian(r_del_u, u)), f_d],
-        ["u", "q_prev", "q", "tau_prev", "tau", "s_next"], ["r", "dr_du", "q_next"],
+        ["u", "q_prev", "q", "tau_prev", "tau", "s", "s_next"], ["r", "dr_du", "q_next"],
     )  # fmt: skip
     start_step = f(
-        "start_step", [u, q, tau, p0, s_next], [r_start_u, ca.densify(ca.jacobian(r_start_u, u)), f_d],
-        ["u", "q0", "tau0", "p0", "s_next"], ["r", "dr_du", "q_next"],
+        "start_step", [u, q, tau, p0, s, s_next], [r_start_u, ca.densify(ca.jacobian(r_start_u, u)), f_d],
+        ["u", "q0", "tau0", "p0", "s", "s_next"], ["r", "dr_du", "q_next"],
     )  # fmt: skip
 
     # Discrete energy of the step (q_k, q_{k+1}): T_d = 1/2 v^T M v with v = (q_{k+1} - q_k)/h,
@@ -493,12 +495,12 @@ def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
         constraints=f("constraints", [q, s], [g], ["q", "s"], ["g"]),
         constraint_jacobian=f("constraint_jacobian", [q], [ca.jacobian(g, q)], ["q"], ["G"]),
         null_space=f("null_space", [q], [p_mat], ["q"], ["P"]),
-        reparametrise=f("reparametrise", [u, q, s_next], [f_d], ["u", "q", "s_next"], ["q_next"]),
+        reparametrise=f("reparametrise", [u, q, s, s_next], [f_d], ["u", "q", "s", "s_next"], ["q_next"]),
         reparametrise_jacobian=f(
             "reparametrise_jacobian",
-            [u, q, s_next],
+            [u, q, s, s_next],
             [f_d, ca.jacobian(f_d, u)],
-            ["u", "q", "s_next"],
+            ["u", "q", "s", "s_next"],
             ["q_next", "dq_du"],
         ),
         input_matrix=f("input_matrix", [q], [bt], ["q"], ["BT"]),

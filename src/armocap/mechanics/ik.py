@@ -67,18 +67,19 @@ def _frame_targets(frame: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, 
 def _solve_frame(
     mech: Mechanics,
     q_prev: np.ndarray,
-    s: np.ndarray,
+    s: tuple[np.ndarray, np.ndarray],
     sw: np.ndarray,
     target: np.ndarray,
     tol: float,
     max_iter: int,
 ) -> tuple[np.ndarray, np.ndarray, int, bool, float]:
-    """Levenberg-Marquardt on one frame (shoulder centre ``s``); returns (u, q, iterations, converged, cost)."""
+    """Levenberg-Marquardt on one frame, the shoulder from ``s`` = (previous, this frame's);
+    returns (u, q, iterations, converged, cost)."""
     c = mech.marker_matrix
     fun = mech.reparametrise_jacobian
 
     def evaluate(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        q_dm, dq_dm = fun(u, q_prev, s)
+        q_dm, dq_dm = fun(u, q_prev, *s)
         q = np.asarray(q_dm).ravel()
         e = sw * (c @ q - target)
         return q, e, sw[:, None] * (c @ np.asarray(dq_dm)), float(e @ e)
@@ -139,7 +140,7 @@ def solve_ik(
     shoulder
         The shoulder centre per frame (m), shape (n, 3), for a moving shoulder
         (docs/method.md#moving-shoulder): frame i's pose has its shoulder point at
-        ``shoulder[i]``.  None for a fixed shoulder.
+        ``shoulder[i]`` (``q_start``'s must be at ``shoulder[0]``).  None for a fixed shoulder.
     tol
         Convergence: the Levenberg-Marquardt step's max-norm in u (rotation parameters, about
         rad) at most ``tol``.
@@ -174,7 +175,7 @@ def solve_ik(
     for i in range(n):
         present, sw, target = _frame_targets(markers[i], w)
         u_out[i], q_out[i], iters[i], conv[i], cost[i] = _solve_frame(
-            mech, q_prev, path[i], sw, target, tol, max_iter
+            mech, q_prev, (path[max(i - 1, 0)], path[i]), sw, target, tol, max_iter
         )
         model_markers = (mech.marker_matrix @ q_out[i]).reshape(n_mark, 3)
         dist = np.linalg.norm(model_markers - np.where(present[:, None], markers[i], 0.0), axis=1)

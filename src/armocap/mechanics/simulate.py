@@ -129,7 +129,7 @@ def forward_step(
     tau: np.ndarray,
     u_guess: np.ndarray,
     *,
-    s_next: np.ndarray | None = None,
+    shoulder: tuple[np.ndarray, np.ndarray] | None = None,
     k: int = 1,
     tol: float = 1e-12,
     max_iter: int = 20,
@@ -146,9 +146,9 @@ def forward_step(
         tau_{k-1}, tau_k (N m), shape (7,).
     u_guess
         Newton's starting point, shape (7,) (e.g. u_k).
-    s_next
-        The shoulder centre at node k + 1 (m), shape (3,); needed for a moving shoulder, None
-        for a fixed one.
+    shoulder
+        The shoulder centre at nodes k and k + 1 (m), each shape (3,); needed for a moving
+        shoulder, None for a fixed one.
     k
         The node's index, for the error message only.
     tol, max_iter
@@ -159,9 +159,8 @@ def forward_step(
     tuple
         ``(u_next (7,), q_next (36,), iterations, residual max-norm (N m s))``.
     """
-    if s_next is None:
-        s_next = mech.shoulder_path(None, 1)[0]
-    fixed = [q_prev, q, tau_prev, tau, s_next]
+    s, s_next = mech.shoulder_path(None, 2) if shoulder is None else shoulder
+    fixed = [q_prev, q, tau_prev, tau, s, s_next]
     return _newton(_StepEvaluator(mech.del_step), u_guess, fixed, tol, max_iter, k)
 
 
@@ -235,13 +234,15 @@ def simulate(
         nu0 = np.linalg.lstsq(np.asarray(mech.null_space(q0)), v0, rcond=None)[0]
         guess = h * nu0  # first-order start, only the Newton guess
     start = _StepEvaluator(mech.start_step)
-    u[0], q[1], iters[0], res[0] = _newton(start, guess, [q0, taus[0], p0, path[1]], tol, max_iter, 0)
+    u[0], q[1], iters[0], res[0] = _newton(
+        start, guess, [q0, taus[0], p0, path[0], path[1]], tol, max_iter, 0
+    )
 
     step = _StepEvaluator(mech.del_step)
     for k in range(1, n):
         # eq. 2 at node k for u_{k+1}; guess: the previous increment
         u[k], q[k + 1], iters[k], res[k] = _newton(
-            step, u[k - 1], [q[k - 1], q[k], taus[k - 1], taus[k], path[k + 1]], tol, max_iter, k
+            step, u[k - 1], [q[k - 1], q[k], taus[k - 1], taus[k], path[k], path[k + 1]], tol, max_iter, k
         )
     return SimResult(
         t=h * np.arange(n + 1), q=q, u=u, iterations=iters, residuals=res, status="converged", tol=tol
@@ -268,7 +269,8 @@ def random_admissible_configuration(
         Shape (36,).
     """
     u = rng.uniform(-scale, scale, N_DOF)
-    return np.asarray(mech.reparametrise(u, mech.model.q0, mech.shoulder_point)).ravel()
+    xs = mech.shoulder_point
+    return np.asarray(mech.reparametrise(u, mech.model.q0, xs, xs)).ravel()
 
 
 def random_velocity(

@@ -97,7 +97,7 @@ def project_chain(
     With ``u_bound`` (not None) a step whose least squares leaves the box |u_i| <= u_bound is
     clipped to it and the chain goes on from there (module docstring); a step inside the box is
     kept exactly.  ``shoulder``: the prescribed shoulder centre per node (N+1, 3) of a moving
-    shoulder (q_{k+1} = F_d(u_{k+1}, q_k; s_{k+1})), None for a fixed one.
+    shoulder (q_{k+1} = F_d(u_{k+1}, q_k; s_k, s_{k+1})), None for a fixed one.
     """
     f = mech.reparametrise_jacobian
     n = targets.shape[0] - 1
@@ -108,7 +108,7 @@ def project_chain(
     for k in range(n):
         uk = np.zeros(N_DOF)
         for _ in range(max_iter):
-            qn, jac = f(uk, q[k], path[k + 1])
+            qn, jac = f(uk, q[k], path[k], path[k + 1])
             r = np.asarray(qn).ravel() - targets[k + 1]
             j = np.asarray(jac)
             step = np.linalg.lstsq(j, -r, rcond=None)[0]
@@ -118,7 +118,7 @@ def project_chain(
         if u_bound is not None and np.max(np.abs(uk)) > u_bound:
             uk = np.clip(uk, -u_bound, u_bound)  # the next steps catch up
         u[k] = uk
-        q[k + 1] = np.asarray(mech.reparametrise(uk, q[k], path[k + 1])).ravel()
+        q[k + 1] = np.asarray(mech.reparametrise(uk, q[k], path[k], path[k + 1])).ravel()
     return q, u
 
 

@@ -152,7 +152,7 @@ def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
     """Per-stage SX Functions: constraint value, its Jacobian and the Hessian of lam^T c.
 
     Local variables: ``rep`` z = [q_k, q_{k+1}, u_{k+1}] (79) with c = q_{k+1} - F_d(u_{k+1}, q_k;
-    s_{k+1}), s_{k+1} a parameter (ignored by a fixed shoulder's F_d);
+    s_k, s_{k+1}), [s_k; s_{k+1}] a parameter (ignored by a fixed shoulder's F_d);
     ``start`` z = [q_1, tau_0] (43) with q_0 (and, moving, p_0) a parameter, c = eq. 3 / h;
     ``del`` z = [q_{k-1}, q_k, q_{k+1}, tau_{k-1}, tau_k] (122), c = eq. 2 / h.
     """
@@ -162,14 +162,14 @@ def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
     u = ca.SX.sym("u", N_DOF)
     tp, t = ca.SX.sym("tp", N_DOF), ca.SX.sym("t", N_DOF)
     q0 = ca.SX.sym("q0", N_Q)
-    s_next, p0 = ca.SX.sym("s_next", 3), ca.SX.sym("p0", N_Q)
+    s, s_next, p0 = ca.SX.sym("s", 3), ca.SX.sym("s_next", 3), ca.SX.sym("p0", N_Q)
     start = (
         (ca.vertcat(qn, t), mech.start_residual(q0, qn, t, p0) / h, [q0, p0])
         if mech.moving
         else (ca.vertcat(qn, t), mech.start_residual(q0, qn, t, ca.DM.zeros(N_Q)) / h, [q0])
     )
     specs = {
-        "rep": (ca.vertcat(q, qn, u), qn - mech.reparametrise(u, q, s_next), [s_next]),
+        "rep": (ca.vertcat(q, qn, u), qn - mech.reparametrise(u, q, s, s_next), [ca.vertcat(s, s_next)]),
         "start": start,
         "del": (ca.vertcat(qp, q, qn, tp, t), mech.del_residual(qp, q, qn, tp, t) / h, []),
     }
@@ -283,8 +283,9 @@ def build_problem(
 
     # stage evaluations (mapped SX Functions)
     z_rep = ca.vertcat(q_all[:, :n], q_all[:, 1:], u)
-    c_rep, j_rep = stage["rep"].map(n)(z_rep, s_path[:, 1:])
-    h_rep = stage["rep_hess"].map(n)(z_rep, lam_st[:N_Q, :], s_path[:, 1:])
+    s_steps = ca.vertcat(s_path[:, :n], s_path[:, 1:])  # column k: [s_k; s_k+1]
+    c_rep, j_rep = stage["rep"].map(n)(z_rep, s_steps)
+    h_rep = stage["rep_hess"].map(n)(z_rep, lam_st[:N_Q, :], s_steps)
     z_start = ca.vertcat(q_all[:, 1], tau[:, 0])
     c_start, j_start = stage["start"](z_start, *start_extra)
     h_start = stage["start_hess"](z_start, lam_st[N_Q:, 0], *start_extra)
@@ -295,7 +296,7 @@ def build_problem(
     # the NLP's g evaluates value-only stage Functions: IPOPT calls g twice per iteration
     g_value = ca.reshape(
         ca.vertcat(
-            stage["rep_value"].map(n)(z_rep, s_path[:, 1:]),
+            stage["rep_value"].map(n)(z_rep, s_steps),
             ca.horzcat(stage["start_value"](z_start, *start_extra), stage["del_value"].map(n - 1)(z_del)),
         ),
         -1,

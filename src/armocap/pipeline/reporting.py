@@ -1,8 +1,9 @@
 """Build the HTML report with Snakemake's own machinery (``snakemake --report``), from a job.
 
 The report job runs ``snakemake --report`` in a child process with the run's effective config
-written to a temporary YAML file, so trials added with ``--configfile`` or ``--config`` appear in
-the report too.  The library does not import Snakemake; it starts it as a program.
+written to a temporary YAML file (replacing the workflow's ``configfile``, not extending it), so
+trials added with ``--configfile`` or ``--config`` appear in the report, and a run with
+``--replace-workflow-config`` gets a report of its own trials only.  The library does not import Snakemake; it starts it as a program.
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ def build_report(
                 str(snakefile),
                 "--configfile",
                 cfg,
+                # the run's config is complete: it must not be merged into config/config.yaml
+                # again, or a run with --replace-workflow-config would get the shipped trial back
+                "--replace-workflow-config",
                 "--report",
                 str(Path(tmp).resolve()),
                 "--nolock",

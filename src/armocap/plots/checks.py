@@ -176,6 +176,7 @@ def plot_moving_base(series: pd.DataFrame, summary: dict, trial: str) -> plt.Fig
     bx.barh(y, values, color="C2", label="max |torque (moving) - torque (fixed)|")
     bx.scatter(scale, y, color="k", marker="|", s=200, label="max |torque|")
     bx.set_yticks(y, [f"{label}" for _, label in cases], fontsize=8)
+    bx.axvline(summary["exact_tolerance"], color="C3", ls="--", lw=1.0, label="round-off bound")
     bx.set_xscale("log")
     bx.set_xlim(1e-16, 10.0)
     bx.set_xlabel("N m")

@@ -1,0 +1,95 @@
+"""A real recording with a moving trunk through the real rules: the racing push (issue 13).
+
+The kineticstoolkit racing recording is not part of the project: it is read from
+``../shared/realdata/kineticstoolkit/`` beside the checkout.  Where ``CI`` is set a missing file
+fails the test; elsewhere it skips.  The test runs the example config
+``config/examples/kineticstoolkit_racing.yaml`` (its ``file`` pointed at that copy) through
+Snakemake to the marker fit and to min torque change (linear guess) at the full rate, n = 1
+(70 Hz), and at n = 7 (10 Hz), with the metrics, figures and the report, and asserts that each
+solve converged and fits the markers with an
+RMS residual below 15 mm (the lateral epicondyle alone is a skin marker on a cluster-tracked arm:
+its soft-tissue motion is about 5 mm standard deviation, and the model's rigid segments must
+bridge the clusters' virtual landmarks, which the recording places up to 9 mm apart in length over
+the trial).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from workflow_util import ROOT, scratch_project, snakemake
+
+RECORDING = ROOT.parent / "shared" / "realdata" / "kineticstoolkit" / "kinematics_racing_full.c3d"
+EXAMPLE = ROOT / "config" / "examples" / "kineticstoolkit_racing.yaml"
+TRIAL = "racing_push"
+LOW_RATE = 7
+
+pytestmark = pytest.mark.slow
+
+
+def _recording() -> Path:
+    if not RECORDING.is_file():
+        if os.environ.get("CI"):
+            pytest.fail(f"the real recording {RECORDING} is missing (CI must have ../shared/realdata)")
+        pytest.skip(f"the real recording {RECORDING} is not here")
+    return RECORDING
+
+
+@pytest.fixture(scope="module")
+def racing_run(tmp_path_factory) -> Path:
+    recording = _recording()
+    project = scratch_project(tmp_path_factory.mktemp("racing"))
+    config = yaml.safe_load(EXAMPLE.read_text())
+    config["trials"][TRIAL]["file"] = str(recording)
+    config["grid"] = {"objectives": ["min_torque_change"], "inits": ["linear"], "rates": [1, LOW_RATE]}
+    (project / "racing.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    # every target of this config (its grid reduced): the solves, the metrics, figures and report
+    run = snakemake(project, "-j2", "--configfile", "racing.yaml", "--replace-workflow-config", timeout=1200)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return project / "results" / TRIAL
+
+
+def _rms_mm(stats: dict) -> float:
+    return 1000.0 * float(np.sqrt(stats["marker_residual_sum"] / stats["n_measured_samples"]))
+
+
+def test_the_racing_push_runs_with_a_moving_sphere_fit_shoulder(racing_run: Path) -> None:
+    cleaning = json.loads((racing_run / "cleaning.json").read_text())
+    fit = cleaning["shoulder"]["sphere_fit"]
+    assert cleaning["shoulder"]["mode"] == "moving" and cleaning["shoulder"]["centre"] == "sphere_fit"
+    assert 0.25 < fit["radius_m"] < 0.36 and fit["rms_residual_m"] < 0.01 and fit["n_frames"] > 300
+    model = json.loads((racing_run / "model.json").read_text())
+    assert model["joints"]["shoulder"]["mode"] == "moving"
+    assert model["info"]["shoulder"]["sphere_fit"]["radius_m"] == fit["radius_m"]
+    assert model["info"]["shoulder_motion_max_m"] > 0.05  # the trunk moves: a fixed mode would refuse it
+    checks = json.loads((racing_run / "checks" / "moving_base.json").read_text())
+    assert checks["all_passed"], checks["passed"]
+
+
+def test_the_racing_solves_converge_and_fit_the_markers(racing_run: Path) -> None:
+    marker_fit = json.loads((racing_run / "marker_fit" / "stats.json").read_text())
+    assert marker_fit["status"] == "success", marker_fit["return_status"]
+    assert _rms_mm(marker_fit) < 15.0
+    for n in (1, LOW_RATE):
+        stats = json.loads(
+            (racing_run / "solves" / "min_torque_change" / "linear" / f"n{n}" / "stats.json").read_text()
+        )
+        assert stats["status"] == "success", (n, stats["return_status"])
+        assert stats["max_constraint_violation"] < 1e-8
+        assert _rms_mm(stats) < 15.0, (n, _rms_mm(stats))
+        assert stats["rate_hz"] == pytest.approx(69.9926 / n, rel=1e-4)  # the recording's own clock
+
+
+def test_the_report_holds_the_racing_trial_alone(racing_run: Path) -> None:
+    """--replace-workflow-config: the report is of this config's trials, not the shipped one's."""
+    html = (racing_run.parents[0] / "report.html").read_text(errors="replace")
+    assert TRIAL in html and "moving_base.png" in html
+    assert "steering" not in html
+    errors = (racing_run / "metrics" / "errors.tsv").read_text().splitlines()
+    assert len(errors) == 1 + 2 + 2  # header, the two solves, the ik_spline baseline at both rates
