@@ -26,6 +26,12 @@ def arr(x) -> np.ndarray:
     return np.asarray(x, dtype=float)
 
 
+def fixed_step(mech: Mechanics, u: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """F_d(u, q) on the fixed shoulder (its two base positions are X_s), shape (36,)."""
+    xs = mech.shoulder_point
+    return arr(mech.reparametrise(u, q, xs, xs)).ravel()
+
+
 @pytest.fixture(scope="module")
 def mech() -> Mechanics:
     return build_mechanics(make_arm_model(), h=0.01)
@@ -63,7 +69,7 @@ def test_cayley_is_an_exact_rotation_by_two_arctan_half_norm() -> None:
 def test_reparametrise_turns_the_upper_arm_by_cayley(mech: Mechanics) -> None:
     q0 = mech.model.q0
     u = np.array([0.2, -0.3, 0.1, 0, 0, 0, 0])
-    q1 = arr(mech.reparametrise(u, q0, mech.shoulder_point, mech.shoulder_point)).ravel()
+    q1 = fixed_step(mech, u, q0)
     assert np.allclose(directors(q1, 0), cayley(u[:3]) @ directors(q0, 0), atol=1e-15)
     # elbow and wrist fixed: the whole arm turns rigidly about the shoulder point
     xs = mech.model.shoulder_point
@@ -94,7 +100,7 @@ def test_reparametrise_keeps_every_constraint(mech: Mechanics) -> None:
         rng = np.random.default_rng(100 + seed)
         for _ in range(10):
             u = rng.uniform(-0.5, 0.5, N_DOF)
-            q_next = arr(mech.reparametrise(u, q, mech.shoulder_point, mech.shoulder_point)).ravel()
+            q_next = fixed_step(mech, u, q)
             assert np.abs(arr(mech.constraints(q_next, mech.shoulder_point))).max() < 1e-12
             assert np.abs(q_next - q).max() > 1e-3  # it moved
 
@@ -103,18 +109,14 @@ def test_repeated_reparametrisation_stays_admissible(mech: Mechanics) -> None:
     rng = np.random.default_rng(5)
     q = mech.model.q0
     for _ in range(200):
-        q = arr(
-            mech.reparametrise(rng.uniform(-0.5, 0.5, N_DOF), q, mech.shoulder_point, mech.shoulder_point)
-        ).ravel()
+        q = fixed_step(mech, rng.uniform(-0.5, 0.5, N_DOF), q)
     assert np.abs(arr(mech.constraints(q, mech.shoulder_point))).max() < 1e-12
 
 
 def test_reparametrise_has_the_null_space_as_derivative_at_zero(mech: Mechanics) -> None:
     # dF_d/du (0, q) = P(q): the 7 rates of P and the 7 increments of F_d are the same coordinates
     for q in configurations(mech)[:2]:
-        jac = central_differences(
-            lambda u, q=q: mech.reparametrise(u, q, mech.shoulder_point, mech.shoulder_point), np.zeros(N_DOF)
-        )
+        jac = central_differences(lambda u, q=q: fixed_step(mech, u, q), np.zeros(N_DOF))
         assert np.abs(jac - arr(mech.null_space(q))).max() < 1e-8
 
 
@@ -179,12 +181,8 @@ def test_del_residual_equals_the_explicit_formula(mech: Mechanics) -> None:
     # D1 L_d(q_k, q_{k+1}) = -M (q_{k+1} - q_k) / h + h/2 w, w = -dV/dq (gravity force)
     rng = np.random.default_rng(11)
     qa = configurations(mech)[0]
-    qb = arr(
-        mech.reparametrise(rng.uniform(-0.05, 0.05, N_DOF), qa, mech.shoulder_point, mech.shoulder_point)
-    ).ravel()
-    qc = arr(
-        mech.reparametrise(rng.uniform(-0.05, 0.05, N_DOF), qb, mech.shoulder_point, mech.shoulder_point)
-    ).ravel()
+    qb = fixed_step(mech, rng.uniform(-0.05, 0.05, N_DOF), qa)
+    qc = fixed_step(mech, rng.uniform(-0.05, 0.05, N_DOF), qb)
     ta, tb = rng.normal(size=N_DOF), rng.normal(size=N_DOF)
     h, m, w = mech.h, mech.mass_diagonal, mech.gravity_force
     p, bt = arr(mech.null_space(qb)), arr(mech.input_matrix(qb))
@@ -201,12 +199,8 @@ def test_odd_even_torque_mode_is_invisible_to_eq_2(mech: Mechanics) -> None:
     # adding (-1)^k c to tau_k: tau_{k-1} + tau_k is unchanged, so eq. 2 is, for k >= 1
     rng = np.random.default_rng(12)
     qa = configurations(mech)[1]
-    qb = arr(
-        mech.reparametrise(rng.uniform(-0.05, 0.05, N_DOF), qa, mech.shoulder_point, mech.shoulder_point)
-    ).ravel()
-    qc = arr(
-        mech.reparametrise(rng.uniform(-0.05, 0.05, N_DOF), qb, mech.shoulder_point, mech.shoulder_point)
-    ).ravel()
+    qb = fixed_step(mech, rng.uniform(-0.05, 0.05, N_DOF), qa)
+    qc = fixed_step(mech, rng.uniform(-0.05, 0.05, N_DOF), qb)
     ta, tb, c = rng.normal(size=N_DOF), rng.normal(size=N_DOF), 5.0 * rng.normal(size=N_DOF)
     for k in (1, 2):
         sign = (-1.0) ** k
@@ -224,13 +218,7 @@ def test_one_step_functions_map_over_a_horizon(mech: Mechanics) -> None:
     rng = np.random.default_rng(13)
     qs = [mech.model.q0]
     for _ in range(n + 1):
-        qs.append(
-            arr(
-                mech.reparametrise(
-                    rng.uniform(-0.05, 0.05, N_DOF), qs[-1], mech.shoulder_point, mech.shoulder_point
-                )
-            ).ravel()
-        )
+        qs.append(fixed_step(mech, rng.uniform(-0.05, 0.05, N_DOF), qs[-1]))
     q = np.column_stack(qs)
     taus = rng.normal(size=(N_DOF, n + 1))
     mapped = arr(

@@ -6,7 +6,8 @@ marker residual (the per-frame part of the marker fit, paper section 3.2.1)
     min_u  sum_j w_j || C_j F_d(u, q_{i-1}) - mbar_{i,j} ||^2,        q_i = F_d(u*, q_{i-1}),
 
 so every pose is admissible by construction (g(q_i) = 0), warm-started from the previous frame's
-pose (u = 0; frame 0 starts from ``q_start``).  A missing marker (any NaN coordinate) gets zero
+pose (u = 0; frame 0 starts from ``q_start``).  With a moving shoulder (docs/method.md#moving-shoulder)
+F_d also carries the base from s_{i-1} to s_i, so frame i's pose has its shoulder at s_i.  A missing marker (any NaN coordinate) gets zero
 weight in that frame; the rule ``ik`` passes gap-filled samples as missing too, unless
 ``cleaning.fit_filled`` counts them (:func:`armocap.io.tables.measured_marker_array`).  Solver: Levenberg-Marquardt (Gauss-Newton with an adaptive damping
 ``lambda * max(diag(J^T J)) I``), with the exact Jacobian C dF_d/du from CasADi.  Degrees of
