@@ -46,7 +46,7 @@ from armocap.files import write_tsv_atomic
 from armocap.io.tables import measured_marker_array, shoulder_path
 from armocap.mechanics.dnsm import build_mechanics
 from armocap.mechanics.ik import solve_ik
-from armocap.mechanics.tables import ik_table, reorder_markers, time_step
+from armocap.mechanics.tables import ik_table, time_step
 from armocap.model.personalise import personalise
 from armocap.names import GRID_OBJECTIVES, OBJECTIVES
 from armocap.ocp.guess import included_nodes, initial_guess
@@ -86,9 +86,10 @@ def prepare_trial(
     clean, report = clean_trial(trial, CleaningSettings.from_dict(cleaning))
     model = personalise(clean, trial, shoulder_record=report.to_dict().get("shoulder"))
     mech = build_mechanics(model, time_step(clean["t"]))
-    measured = measured_marker_array(clean, fit_filled=cleaning["fit_filled"])
+    # the model's markers in its order, as rule ik takes them (any marker set)
+    measured = measured_marker_array(clean, fit_filled=cleaning["fit_filled"], names=mech.marker_names)
     shoulder = shoulder_path(clean) if mech.moving else None
-    ik = solve_ik(mech, reorder_markers(measured, mech.marker_names), q_start=model.q0, shoulder=shoulder)
+    ik = solve_ik(mech, measured, q_start=model.q0, shoulder=shoulder)
     workdir.mkdir(parents=True, exist_ok=True)
     paths = {k: workdir / f"{name}_{k}" for k in ("markers_clean.tsv", "model.json", "ik.tsv")}
     write_tsv_atomic(paths["markers_clean.tsv"], clean)

@@ -3,9 +3,9 @@
 import pandas as pd
 
 from armocap.analysis.metrics import grid_metrics, load_solves, read_truth, split_timings
+from armocap.errors import DataError
 from armocap.files import write_tsv_atomic
-from armocap.io.tables import filled_mask, read_clean_columns
-from armocap.names import MODEL_MARKERS
+from armocap.io.tables import filled_mask, read_clean_columns, residual_marker_names
 from armocap.pipeline.logs import step_log
 
 sm = snakemake
@@ -15,15 +15,22 @@ with step_log(sm.log[0], f"metrics {sm.params.trial}") as log:
     keys = [(o, i, n) for o in grid["objectives"] for i in grid["inits"] for n in grid["rates"]]
     solves = load_solves((*k, t, s) for k, t, s in zip(keys, sm.input.trajectories, sm.input.stats))
     baseline = pd.read_csv(sm.input.baseline, sep="\t")
-    times = next(iter(solves.values()))[0]["t"].to_numpy()
+    first = next(iter(solves.values()))[0]
+    times = first["t"].to_numpy()
+    # the trial's markers: the model's, as every trajectory's <marker>_res columns hold them
+    markers = residual_marker_names(first)
+    try:
+        filled = filled_mask(read_clean_columns(sm.input.clean), markers)
+    except DataError as exc:
+        raise exc.with_context(trial=sm.params.trial, file=sm.input.clean) from None
     truth = read_truth(sm.input.truth, times, sm.params.trial) if hasattr(sm.input, "truth") else None
     errors, evolution = grid_metrics(
         sm.params.trial,
         solves,
         baseline,
-        markers=MODEL_MARKERS,
+        markers=markers,
         rates=grid["rates"],
-        filled=filled_mask(read_clean_columns(sm.input.clean)),
+        filled=filled,
         truth=truth,
     )
     failed = errors[errors["status"] != "success"]

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from armocap.io.tables import residual_marker_names
 from armocap.measures import format_rate
 from armocap.names import (
     BASELINE,
@@ -64,7 +65,19 @@ MUCH_LESS = 0.5
 """Fig. 6 "much less affected": a dip at most half the smaller dip of the other two objectives."""
 
 ELBOW_MARKERS: tuple[str, ...] = tuple(m for m in MODEL_MARKERS if m.startswith("el_"))
-"""The three markers around the elbow (Fig. 3)."""
+"""The paper's three markers around the elbow (Fig. 3); a trial's own set is checked on those of
+them it has."""
+
+
+def _trial_marker_count(residuals: Mapping[str, pd.DataFrame] | None) -> int:
+    """The trial's number of model markers: the ``<marker>_res`` columns of its result tables (the
+    marker fit's first), or the paper's six when no table is given."""
+    for t in (residuals or {}).values():
+        names = residual_marker_names(t)
+        if names:
+            return len(names)
+    return len(MODEL_MARKERS)
+
 
 KEYS = ["objective", "init", "rate_n"]
 
@@ -198,7 +211,9 @@ def paper_findings(
     s = float(marker_fit.get("marker_residual_sum", np.nan))
     slack = float(marker_fit.get("epsilon_slack", 0.0) or 0.0)
     n_nodes = int(marker_fit.get("n_steps", 49)) + 1
-    rms_mm = 1000 * np.sqrt(s / max(1, len(MODEL_MARKERS) * n_nodes))
+    # the trial's RMS over its own markers (of the weighted residuals, sqrt(w_j) r_kj, when the
+    # markers weigh other than 1); the paper's over its six markers and 50 samples
+    rms_mm = 1000 * np.sqrt(s / max(1, _trial_marker_count(residuals) * n_nodes))
     paper_rms_mm = 1000 * np.sqrt(PAPER_EPSILON / (len(MODEL_MARKERS) * 50))
     n1 = _ok(grid[grid["rate_n"] == 1])
     used = n1["epsilon"].to_numpy(dtype=float) if "epsilon" in n1 else np.array([])
@@ -288,20 +303,25 @@ def paper_findings(
         if (name == MARKER_FIT and marker_fit.get("status") == "success") or name in ok_n1
     }
     parts, dominated, grows = [], [], []
+    moot = False  # a table whose markers cannot tell elbow from other markers
     for name, t in usable.items():
-        cols = [f"{m}_res" for m in MODEL_MARKERS]
-        if not set(cols) <= set(t.columns):
+        markers = list(residual_marker_names(t))
+        elbow = [m for m in markers if m in ELBOW_MARKERS]  # the paper's elbow markers the trial has
+        if markers and (not elbow or len(elbow) == len(markers)):
+            moot = True  # no elbow marker, or nothing else: "dominated by the elbow markers" is moot
             continue
-        res = t[cols].to_numpy(dtype=float)
+        if not markers:
+            continue
+        res = t[[f"{m}_res" for m in markers]].to_numpy(dtype=float)
         rms = np.sqrt(np.nanmean(res**2, axis=0))
-        top3 = {MODEL_MARKERS[i] for i in np.argsort(-rms)[: len(ELBOW_MARKERS)]}
+        top = {markers[i] for i in np.argsort(-rms)[: len(elbow)]}
         per_node = np.nanmean(res, axis=1)
         third = max(1, len(per_node) // 3)
         growth = float(np.nanmean(per_node[-third:]) / np.nanmean(per_node[:third]))
-        dominated.append(top3 == set(ELBOW_MARKERS))
+        dominated.append(top == set(elbow))
         grows.append(growth >= RESIDUAL_GROWTH)
         parts.append(
-            f"{name}: largest RMS {', '.join(sorted(top3, key=lambda m: -rms[MODEL_MARKERS.index(m)]))}, "
+            f"{name}: largest RMS {', '.join(sorted(top, key=lambda m: -rms[markers.index(m)]))}, "
             f"last third / first third {growth:.2f}"
         )
     if parts:
@@ -315,7 +335,14 @@ def paper_findings(
         "Fig. 3: the residuals are dominated by the elbow markers and grow over time",
         "most dominant errors for the three markers around the elbow, accumulating from the start to "
         "the end of the motion (100 Hz)",
-        "; ".join(parts) + f" (grows: ratio >= {RESIDUAL_GROWTH})" if parts else "missing residuals",
+        "; ".join(parts) + f" (grows: ratio >= {RESIDUAL_GROWTH})"
+        if parts
+        else (
+            f"the trial's marker set has none of the paper's elbow markers ({', '.join(ELBOW_MARKERS)}) "
+            "or no other marker"
+            if moot
+            else "missing residuals"
+        ),
         verdict,
     )
 

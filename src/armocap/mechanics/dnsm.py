@@ -314,6 +314,9 @@ class Mechanics:
         Order of the markers in ``marker_positions`` and ``marker_matrix``.
     marker_matrix
         Constant C, shape (3 n_markers, 36), with C q the stacked marker positions (m).
+    marker_weights
+        The model's marker weights w_j >= 0 in ``marker_names`` order, shape (n_markers,): the
+        weight of each marker in every residual sum (IK, the marker fit, eq. 5).
     joint_centre_matrix
         Constant, shape (9, 36): q -> shoulder, elbow, wrist centres (m).
     """
@@ -326,6 +329,7 @@ class Mechanics:
     gravity_force: np.ndarray
     marker_names: tuple[str, ...]
     marker_matrix: np.ndarray
+    marker_weights: np.ndarray
     joint_centre_matrix: np.ndarray
     constraints: ca.Function
     constraint_jacobian: ca.Function
@@ -342,6 +346,11 @@ class Mechanics:
     joint_centres: ca.Function
     energy: ca.Function
     angular_momentum: ca.Function
+
+    @property
+    def n_markers(self) -> int:
+        """The number of model markers m (any set: the model's)."""
+        return len(self.marker_names)
 
     def shoulder_path(self, shoulder: np.ndarray | None, n_nodes: int) -> np.ndarray:
         """The shoulder centre at each of ``n_nodes`` nodes (m), shape (n_nodes, 3).
@@ -491,6 +500,7 @@ def build_mechanics(model: ArmModel, h: float = 0.01) -> Mechanics:
         gravity_force=wgrav,
         marker_names=tuple(model.marker_names),
         marker_matrix=c_markers,
+        marker_weights=model.marker_weights,
         joint_centre_matrix=c_joints,
         constraints=f("constraints", [q, s], [g], ["q", "s"], ["g"]),
         constraint_jacobian=f("constraint_jacobian", [q], [ca.jacobian(g, q)], ["q"], ["G"]),

@@ -8,7 +8,8 @@ Column contracts
 ik.tsv
     One row per clean frame: ``t`` (s, the recording's clock), ``q0`` .. ``q35``,
     ``<marker>_res`` (m, distance model marker - measured marker, empty where the marker is
-    missing) for the six model markers, ``converged`` (0/1), ``iterations``.
+    missing) for each model marker in the model's order (the paper's six, or the trial's own
+    set), ``converged`` (0/1), ``iterations``.
 energy_momentum.tsv
     One row per step of each verification run: ``case`` (``no_gravity`` / ``gravity``), ``t`` (s,
     the step's midpoint), ``T``, ``V``, ``E`` (J), ``rel_energy_error`` ((E - E_0) / |E_0|),
@@ -29,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from armocap.errors import DataError
+from armocap.io.tables import residual_marker_names
 from armocap.mechanics.ik import IKResult
 from armocap.mechanics.verification import ChecksResult
 from armocap.model.arm import N_Q, ArmModel
@@ -61,39 +63,75 @@ def time_step(t: Sequence[float], *, rtol: float = 1e-6) -> float:
     return h
 
 
-def reorder_markers(markers: np.ndarray, names: Sequence[str]) -> np.ndarray:
-    """Marker positions in :data:`MODEL_MARKERS` order, shape (n, 6, 3), re-ordered to ``names``."""
-    unknown = [n for n in names if n not in MODEL_MARKERS]
+def reorder_markers(
+    markers: np.ndarray, names: Sequence[str], from_names: Sequence[str] = MODEL_MARKERS
+) -> np.ndarray:
+    """Marker positions re-ordered (and picked) by name.
+
+    Parameters
+    ----------
+    markers
+        Marker positions (m), shape (n, len(from_names), 3), markers in ``from_names`` order.
+    names
+        The markers wanted, in this order (e.g. the model's ``marker_names``).
+    from_names
+        The markers of ``markers``, in its order: the clean table's
+        (:func:`armocap.io.tables.clean_marker_names`); default the paper's six.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n, len(names), 3).
+
+    Raises
+    ------
+    DataError
+        When ``names`` holds a marker that ``from_names`` does not, or the shapes disagree.
+    """
+    markers = np.asarray(markers)
+    from_names = list(from_names)
+    if markers.ndim != 3 or markers.shape[1:] != (len(from_names), 3):
+        raise DataError(
+            f"marker array of shape {markers.shape} does not hold the {len(from_names)} markers {from_names}",
+            field="markers",
+        )
+    unknown = [n for n in names if n not in from_names]
     if unknown:
         raise DataError(
             f"the model has markers {unknown} that the clean table does not hold", field="markers"
         )
-    return np.asarray(markers)[:, [MODEL_MARKERS.index(n) for n in names], :]
+    return markers[:, [from_names.index(n) for n in names], :]
 
 
 def ik_table(t: Sequence[float], result: IKResult, marker_names: Sequence[str]) -> pd.DataFrame:
     """The ``ik.tsv`` table (see the module docstring) from an IK result.
 
-    ``marker_names`` gives the order of ``result.residuals``' columns; the table lists the six
-    model markers in :data:`MODEL_MARKERS` order.
+    ``marker_names`` gives the order of ``result.residuals``' columns (the model's markers); the
+    table lists them in that order.
     """
     t = np.asarray(t, dtype=float)
     if result.q.shape != (t.size, N_Q):
         raise DataError(f"IK poses have shape {result.q.shape}, expected ({t.size}, {N_Q})")
+    names = list(marker_names)
+    if result.residuals.shape != (t.size, len(names)):
+        raise DataError(
+            f"IK residuals have shape {result.residuals.shape}, expected ({t.size}, {len(names)}) "
+            f"for the markers {names}"
+        )
     table = pd.DataFrame(result.q, columns=[f"q{i}" for i in range(N_Q)])
     table.insert(0, "t", t)
-    names = list(marker_names)
-    for m in MODEL_MARKERS:
-        table[f"{m}_res"] = result.residuals[:, names.index(m)] if m in names else np.nan
+    for j, m in enumerate(names):
+        table[f"{m}_res"] = result.residuals[:, j]
     table["converged"] = result.converged.astype(int)
     table["iterations"] = result.iterations.astype(int)
     return table
 
 
 def residual_rms(table: pd.DataFrame) -> pd.DataFrame:
-    """Per model marker: RMS residual (m) over the frames where it was measured, and their number."""
+    """Per model marker of ``table`` (its ``<marker>_res`` columns, in order): RMS residual (m) over
+    the frames where it was measured, and their number."""
     rows = []
-    for m in MODEL_MARKERS:
+    for m in residual_marker_names(table):
         r = table[f"{m}_res"].dropna().to_numpy(dtype=float)
         rows.append(
             {"marker": m, "rms_m": float(np.sqrt(np.mean(r**2))) if r.size else np.nan, "n_frames": r.size}

@@ -128,10 +128,29 @@ class CardanJoint:
 
 @dataclass(frozen=True)
 class MarkerSite:
-    """A model marker: the body it sits on (0, 1, 2) and its body coordinates (m)."""
+    """A model marker: the body it sits on, its body coordinates and its weight in the fits.
+
+    Attributes
+    ----------
+    body
+        The body it sits on: 0 upper arm, 1 forearm, 2 hand.
+    local
+        Its body coordinates (m), shape (3,).
+    weight
+        w_j >= 0 (dimensionless) in every marker residual sum sum_j w_j ||C_j q - mbar_j||^2
+        (IK, the marker fit, eq. 5); 1 for the paper's markers, 0 leaves the marker out of the fits.
+    """
 
     body: int
     local: np.ndarray
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        w = float(self.weight)
+        if not np.isfinite(w) or w < 0:
+            raise DataError(
+                f"a marker's weight must be a finite number >= 0, got {self.weight!r}", field="weight"
+            )
 
 
 @dataclass(frozen=True)
@@ -150,7 +169,8 @@ class ArmModel:
     elbow, wrist
         The cardan joints (upper arm -> forearm, forearm -> hand).
     markers
-        Model marker name -> site.
+        Model marker name -> site, in the trial's marker order (any set, each marker on one body,
+        each with a weight >= 0).
     gravity
         Gravity vector (world, m/s^2), shape (3,).
     sources
@@ -191,7 +211,13 @@ class ArmModel:
 
     @property
     def marker_names(self) -> tuple[str, ...]:
+        """The model markers, in the trial's order (the order of every marker array and column)."""
         return tuple(self.markers)
+
+    @property
+    def marker_weights(self) -> np.ndarray:
+        """The markers' weights w_j in :attr:`marker_names` order, shape (n_markers,), >= 0."""
+        return np.array([float(s.weight) for s in self.markers.values()], dtype=float)
 
     def mass_matrix_diagonal(self) -> np.ndarray:
         """Diagonal of the constant mass matrix M, shape (36,)."""
@@ -260,9 +286,7 @@ class ArmModel:
                 "elbow": {"type": "cardan", **joint(self.elbow)},
                 "wrist": {"type": "cardan", **joint(self.wrist)},
             },
-            "markers": {
-                n: {"body": BODY_NAMES[s.body], "local": vec(s.local)} for n, s in self.markers.items()
-            },
+            "markers": {n: _marker_dict(s, vec) for n, s in self.markers.items()},
             "gravity": vec(self.gravity),
             "sources": list(self.sources),
             "info": jsonable(self.info),
@@ -302,10 +326,9 @@ class ArmModel:
                     child_axis=_arr(jd["child_axis"], 3),
                 )
 
-            markers = {
-                n: MarkerSite(body=BODY_NAMES.index(m["body"]), local=_arr(m["local"], 3))
-                for n, m in d["markers"].items()
-            }
+            markers = {n: _site(n, m, file) for n, m in d["markers"].items()}
+            if not markers:
+                raise DataError("model description has no marker", file=file, field="markers")
             return cls(
                 bodies=tuple(bodies),  # type: ignore[arg-type]
                 shoulder_point=_arr(d["shoulder_point"], 3),
@@ -335,6 +358,27 @@ class ArmModel:
         except json.JSONDecodeError as exc:
             raise DataError(f"not valid JSON: {exc}", file=path) from exc
         return cls.from_dict(d, file=str(path))
+
+
+def _marker_dict(site: MarkerSite, vec: Any) -> dict[str, Any]:
+    """One marker's record in ``model.json``: body and local, and its weight only when it is not 1
+    (so that the paper's markers' records stay as they were)."""
+    out: dict[str, Any] = {"body": BODY_NAMES[site.body], "local": vec(site.local)}
+    if float(site.weight) != 1.0:
+        out["weight"] = float(site.weight)
+    return out
+
+
+def _site(name: str, record: Mapping[str, Any], file: str | None) -> MarkerSite:
+    """One marker's :class:`MarkerSite` from its ``model.json`` record (weight default 1)."""
+    try:
+        return MarkerSite(
+            body=BODY_NAMES.index(record["body"]),
+            local=_arr(record["local"], 3),
+            weight=float(record.get("weight", 1.0)),
+        )
+    except DataError as exc:
+        raise DataError(exc.message, file=file, field=f"markers.{name}.weight") from None
 
 
 def _arr(x: Any, n: int) -> np.ndarray:
@@ -388,6 +432,7 @@ def from_geometry(
     info: Mapping[str, Any] | None = None,
     shoulder_mode: str = "fixed",
     shoulder_source: str = "",
+    marker_weights: Mapping[str, float] | None = None,
 ) -> ArmModel:
     """Build an admissible model in the pose given by world joint centres and axes.
 
@@ -411,7 +456,9 @@ def from_geometry(
     hand_width, hand_thickness
         Box dimensions (m), for drawing only.
     marker_positions
-        Model marker name -> (body index, world position at this pose (m)).
+        Model marker name -> (body index, world position at this pose (m)), in the trial's order.
+    marker_weights
+        Model marker name -> its weight w_j >= 0 (:class:`MarkerSite`); a marker not named weighs 1.
     gravity
         World gravity vector (m/s^2).
     """
@@ -468,7 +515,10 @@ def from_geometry(
             parent_axis=r2.T @ h1,
             child_axis=np.array([0.0, 1.0, 0.0]),
         ),
-        markers={n: MarkerSite(body=b, local=local(b, x)) for n, (b, x) in marker_positions.items()},
+        markers={
+            n: MarkerSite(body=b, local=local(b, x), weight=float((marker_weights or {}).get(n, 1.0)))
+            for n, (b, x) in marker_positions.items()
+        },
         gravity=np.asarray(gravity, dtype=float),
         sources=tuple(sources),
         info=dict(info or {}),

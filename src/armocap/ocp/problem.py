@@ -4,9 +4,10 @@ Symbolic construction only: :func:`build_problem` returns the NLP of one objecti
 horizon and model, built ONCE and reused for every measurement rate and initial guess, because
 everything that varies between those solves enters as a parameter or a bound:
 
-* parameters ``p = [q_0 (36), mbar (18 (N+1)), w (6 (N+1)), 1/epsilon (1)]``: the initial pose,
-  the measured markers per node, the weight of each marker at each node (1 where it is measured
-  and the node is included, else 0) and the reciprocal of the bound epsilon of eq. 5; for a
+* parameters ``p = [q_0 (36), mbar (3 m (N+1)), w (m (N+1)), 1/epsilon (1)]`` for the model's m
+  markers (any set; the paper's six: m = 6): the initial pose, the measured markers per node, the
+  weight of each marker at each node (the marker's weight w_j where it is measured and the node
+  is included, else 0) and the reciprocal of the bound epsilon of eq. 5; for a
   moving shoulder (docs/method.md#moving-shoulder) followed by the shoulder centre per node
   ``s_0..s_N (3 (N+1))`` and the start momentum ``p_0 (36)`` of an arm at rest relative to it;
 * bounds: on the per-step rotation parameters u and, optionally, on the torques.
@@ -36,9 +37,11 @@ import numpy as np
 
 from armocap.mechanics.dnsm import Mechanics
 from armocap.model.arm import N_DOF, N_Q
-from armocap.names import GRID_OBJECTIVES, OBJECTIVES
+from armocap.names import GRID_OBJECTIVES, MODEL_MARKERS, OBJECTIVES
 
-N_MARKERS = 6
+N_MARKERS = len(MODEL_MARKERS)
+"""The paper's six markers: the default of :attr:`Layout.n_markers` (a problem's own count is
+``len(mech.marker_names)``)."""
 
 
 @dataclass(frozen=True)
@@ -47,12 +50,14 @@ class Layout:
 
     ``n`` is the number of steps N (nodes 0..N); ``n_sigma`` is N when the residual sum of eq. 5
     is lifted into running sums sigma_1..sigma_N (see :func:`build_problem`), else 0;
-    ``moving``: the shoulder centre is a parameter per node (and so is p_0).
+    ``moving``: the shoulder centre is a parameter per node (and so is p_0); ``n_markers``: the
+    number m of model markers (the paper's six by default).
     """
 
     n: int
     n_sigma: int = 0
     moving: bool = False
+    n_markers: int = N_MARKERS
 
     @property
     def n_x(self) -> int:
@@ -60,13 +65,13 @@ class Layout:
 
     @property
     def n_p(self) -> int:
-        base = N_Q + (3 * N_MARKERS + N_MARKERS) * (self.n + 1) + 1
+        base = N_Q + (3 * self.n_markers + self.n_markers) * (self.n + 1) + 1
         return base + (3 * (self.n + 1) + N_Q if self.moving else 0)
 
     @property
     def shoulder_offset(self) -> int:
         """Index of s_0 in p (a moving shoulder's parameters follow 1/epsilon)."""
-        return N_Q + (3 * N_MARKERS + N_MARKERS) * (self.n + 1) + 1
+        return N_Q + (3 * self.n_markers + self.n_markers) * (self.n + 1) + 1
 
     def u_index(self) -> np.ndarray:
         """(N, 7) indices of u_1..u_N in x."""
@@ -118,8 +123,13 @@ class Layout:
         shoulder: np.ndarray | None = None,
         p0: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Parameter vector from q0 (36,), mbar (N+1, 6, 3) (NaN allowed where w = 0), w (N+1, 6);
+        """Parameter vector from q0 (36,), mbar (N+1, m, 3) (m, NaN allowed where w = 0), w (N+1, m);
         for a moving shoulder also its path s (N+1, 3) and the start momentum p0 (36,)."""
+        shape = (self.n + 1, self.n_markers)
+        if np.shape(mbar) != (*shape, 3) or np.shape(w) != shape:
+            raise ValueError(
+                f"mbar {np.shape(mbar)} and w {np.shape(w)} must have shapes {(*shape, 3)} and {shape}"
+            )
         mbar = np.where(np.isnan(mbar), 0.0, mbar)
         inv_eps = 0.0 if not np.isfinite(epsilon) or epsilon <= 0 else 1.0 / epsilon
         parts = [np.ravel(q0), np.ravel(mbar), np.ravel(w), [inv_eps]]
@@ -181,10 +191,11 @@ def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
         out[name + "_value"] = ca.Function(name + "_value", [z, *extra], [c])  # g alone: no Jacobian work
         out[name + "_hess"] = ca.Function(name + "_hess", [z, lam, *extra], [hess])
     # marker term: per node, the Hessian of sum_j w_j ||C_j q - mbar_j||^2 is sum_j w_j 2 C_j^T C_j
-    w = ca.SX.sym("w", N_MARKERS)
+    m = mech.n_markers
+    w = ca.SX.sym("w", m)
     c_m = mech.marker_matrix
-    blocks = [2.0 * c_m[3 * j : 3 * j + 3].T @ c_m[3 * j : 3 * j + 3] for j in range(N_MARKERS)]
-    hm = sum(w[j] * ca.sparsify(ca.DM(blocks[j])) for j in range(N_MARKERS))
+    blocks = [2.0 * c_m[3 * j : 3 * j + 3].T @ c_m[3 * j : 3 * j + 3] for j in range(m)]
+    hm = sum(w[j] * ca.sparsify(ca.DM(blocks[j])) for j in range(m))
     out["marker_hess"] = ca.Function("marker_hess", [w], [ca.triu(hm)])
     return out
 
@@ -254,7 +265,8 @@ def build_problem(
     h = mech.h
     hard = objective in GRID_OBJECTIVES
     lift = hard and lift_residual_sum
-    lay = Layout(n, n if lift else 0, mech.moving)
+    m = mech.n_markers
+    lay = Layout(n, n if lift else 0, mech.moving, m)
     n_g = lay.n_g(objective)
     stage = _stage_functions(mech)
     x = ca.MX.sym("x", lay.n_x)
@@ -267,10 +279,10 @@ def build_problem(
     sigma = x[(2 * N_DOF + N_Q) * n :]  # running residual sums sigma_1..sigma_N (lifted eq. 5 only)
     q0 = p[:N_Q]
     off = N_Q
-    mbar = ca.reshape(p[off : off + 18 * (n + 1)], 18, n + 1)
-    off += 18 * (n + 1)
-    w = ca.reshape(p[off : off + 6 * (n + 1)], 6, n + 1)
-    inv_eps = p[off + 6 * (n + 1)]
+    mbar = ca.reshape(p[off : off + 3 * m * (n + 1)], 3 * m, n + 1)
+    off += 3 * m * (n + 1)
+    w = ca.reshape(p[off : off + m * (n + 1)], m, n + 1)
+    inv_eps = p[off + m * (n + 1)]
     if mech.moving:  # the shoulder path s_0..s_N and p_0 are parameters
         off = lay.shoulder_offset
         s_path = ca.reshape(p[off : off + 3 * (n + 1)], 3, n + 1)
@@ -316,14 +328,14 @@ def build_problem(
 
     # marker residual sum S and its derivatives (node 0's pose is fixed)
     c_m = ca.DM(mech.marker_matrix)
-    w18 = ca.repmat(w, 1, 1)[[j // 3 for j in range(18)], :]
+    w3 = ca.repmat(w, 1, 1)[[j // 3 for j in range(3 * m)], :]  # w_kj per coordinate, (3 m, N+1)
     d = ca.mtimes(c_m, q_all) - mbar
-    s_node = ca.sum1(w18 * d**2)  # (1, N+1): S_k
+    s_node = ca.sum1(w3 * d**2)  # (1, N+1): S_k
     s_sum = ca.sum2(s_node)
-    grad_s_q = 2.0 * ca.mtimes(c_m.T, w18 * d)[:, 1:]  # dS/dq_k, k = 1..N
+    grad_s_q = 2.0 * ca.mtimes(c_m.T, w3 * d)[:, 1:]  # dS/dq_k, k = 1..N
     if lift:  # node k's marker Hessian weighs with minus its running-sum multiplier
         lam_chain = lam_g[lay.chain_rows()[0] : lay.chain_rows()[-1] + 1]
-        mh = stage["marker_hess"].map(n)(w[:, 1:] * ca.repmat(-lam_chain.T, N_MARKERS, 1))
+        mh = stage["marker_hess"].map(n)(w[:, 1:] * ca.repmat(-lam_chain.T, m, 1))
     else:
         mh = stage["marker_hess"].map(n)(w[:, 1:])
 
@@ -437,17 +449,20 @@ def variable_bounds(
 
 
 def weighted_squared_residuals(mech: Mechanics, q: np.ndarray, mbar: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """w_kj ||C_j q_k - mbar_kj||^2 (m^2), shape (N+1, 6); 0 where w = 0 (unmeasured or left out)."""
+    """w_kj ||C_j q_k - mbar_kj||^2 (m^2), shape (N+1, m); 0 where w = 0 (unmeasured, left out or
+    of weight 0).  ``w`` (N+1, m): the solve's weights, the measurement mask times the markers'
+    weights (:func:`armocap.ocp.solver.fit_weights`)."""
     res = marker_residual_norms(mech, q, mbar)
     return np.where(w > 0, w * np.nan_to_num(res) ** 2, 0.0)
 
 
 def marker_residual_sum(mech: Mechanics, q: np.ndarray, mbar: np.ndarray, w: np.ndarray) -> float:
-    """S = sum_k sum_j w_kj ||C_j q_k - mbar_kj||^2 (m^2) for q (N+1, 36), mbar (N+1, 6, 3)."""
+    """S = sum_k sum_j w_kj ||C_j q_k - mbar_kj||^2 (m^2) for q (N+1, 36), mbar (N+1, m, 3), w (N+1, m)."""
     return float(np.nansum(weighted_squared_residuals(mech, q, mbar, w)))
 
 
 def marker_residual_norms(mech: Mechanics, q: np.ndarray, mbar: np.ndarray) -> np.ndarray:
-    """||C_j q_k - mbar_kj|| (m), shape (N+1, 6); NaN where the marker is not measured."""
-    sim = (np.asarray(q) @ mech.marker_matrix.T).reshape(len(q), N_MARKERS, 3)
+    """||C_j q_k - mbar_kj|| (m), shape (N+1, m) for the model's m markers; NaN where the marker is
+    not measured.  ``q`` (N+1, 36), ``mbar`` (N+1, m, 3) in ``mech.marker_names`` order."""
+    sim = (np.asarray(q) @ mech.marker_matrix.T).reshape(len(q), mech.n_markers, 3)
     return np.linalg.norm(sim - mbar, axis=2)

@@ -30,7 +30,7 @@ import numpy as np
 from armocap.measures import heldout_residual_rms, zigzag_ratio
 from armocap.mechanics.dnsm import Mechanics, base_velocity
 from armocap.model.arm import N_DOF, N_Q
-from armocap.names import EPSILON_RULES, GRID_OBJECTIVES, JOINT_NAMES, MODEL_MARKERS, SOLVERS
+from armocap.names import EPSILON_RULES, GRID_OBJECTIVES, JOINT_NAMES, SOLVERS
 from armocap.ocp.guess import Guess, included_nodes
 from armocap.ocp.problem import (
     Problem,
@@ -272,11 +272,19 @@ def epsilon_for(residual_per_node: np.ndarray, nodes: np.ndarray, settings: OCPS
 
 
 def measurement_weights(mbar: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """w (N+1, 6): 1 where the marker is measured (finite) and the node is included, else 0."""
+    """The measurement mask, shape (N+1, m): 1 where the marker is measured (finite) and the node is
+    included, else 0.  ``mbar`` (N+1, m, 3), m; ``nodes``: the included node indices."""
     w = np.zeros(mbar.shape[:2])
     measured = np.isfinite(mbar).all(axis=2)
     w[nodes] = measured[nodes]
     return w
+
+
+def fit_weights(mech: Mechanics, mbar: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """The weights w_kj of the marker fit and of eq. 5, shape (N+1, m): the measurement mask
+    (:func:`measurement_weights`) times each marker's weight ``mech.marker_weights`` (1 for the
+    paper's markers), so that S = sum_k sum_j w_kj ||C_j q_k - mbar_kj||^2 (m^2)."""
+    return measurement_weights(mbar, nodes) * np.asarray(mech.marker_weights, dtype=float)[None, :]
 
 
 @dataclass(frozen=True, eq=False)
@@ -346,7 +354,7 @@ def run_solve(
     lay = problem.layout
     n = lay.n
     nodes = included_nodes(n, rate)
-    w = measurement_weights(mbar, nodes)
+    w = fit_weights(mech, mbar, nodes)
     hard = problem.objective in GRID_OBJECTIVES
     path = mech.shoulder_path(shoulder, n + 1)
     p0 = mech.rest_momentum(base_velocity(path, mech.h)) if mech.moving else None
@@ -450,7 +458,12 @@ def run_solve(
 def trajectory_table(
     mech: Mechanics, result: SolveResult, times: np.ndarray, mbar: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """The ``trajectory.tsv`` contract as columns, one row per node (see README, "Result files")."""
+    """The ``trajectory.tsv`` contract as columns, one row per node (see README, "Result files").
+
+    ``t``, ``q0`` .. ``q35``, ``tau0`` .. ``tau6``, then ``<m>_x, <m>_y, <m>_z`` and ``<m>_res`` per
+    model marker m in ``mech.marker_names`` order (any set), then the joint centres.  ``mbar``
+    (N+1, m, 3), m.
+    """
     q = result.q
     n1 = q.shape[0]
     cols: dict[str, np.ndarray] = {"t": np.asarray(times, dtype=float)}
@@ -459,12 +472,12 @@ def trajectory_table(
     tau = np.vstack([result.tau, np.full((1, N_DOF), np.nan)])
     for i in range(N_DOF):
         cols[f"tau{i}"] = tau[:, i]
-    sim = (q @ mech.marker_matrix.T).reshape(n1, len(MODEL_MARKERS), 3)
-    for j, m in enumerate(MODEL_MARKERS):
+    sim = (q @ mech.marker_matrix.T).reshape(n1, mech.n_markers, 3)
+    for j, m in enumerate(mech.marker_names):
         for a, ax in enumerate("xyz"):
             cols[f"{m}_{ax}"] = sim[:, j, a]
     res = marker_residual_norms(mech, q, mbar)
-    for j, m in enumerate(MODEL_MARKERS):
+    for j, m in enumerate(mech.marker_names):
         cols[f"{m}_res"] = res[:, j]
     centres = (q @ mech.joint_centre_matrix.T).reshape(n1, 3, 3)
     for j, name in enumerate(JOINT_NAMES):
@@ -483,8 +496,9 @@ def stats_dict(
 ) -> dict[str, Any]:
     """The ``stats.json`` contract (issue 4) plus checks and settings.
 
-    ``residuals`` (N+1, 6): the solution's marker residual norms against ``mbar``; ``measured``
-    (N+1, 6), bool: the samples that are measurements (not missing, not gap-filled).
+    ``residuals`` (N+1, m): the solution's marker residual norms against ``mbar``; ``measured``
+    (N+1, m), bool: the samples that are measurements (not missing, not gap-filled; a marker of
+    weight 0 counts too: the held-out residual is a distance to the measurements, unweighted).
     ``heldout_residual_rms`` is the RMS residual at the measured samples of the nodes this solve
     leaves out of eq. 5 up to its own last included node (after it nothing constrains the
     motion; a solve does not know the grid's other rates, so ``errors.tsv`` recomputes it over

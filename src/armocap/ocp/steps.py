@@ -6,8 +6,11 @@ fit's stats.json), runs one solve and returns the contract tables; the scripts o
 Measured samples only: with ``cleaning.fit_filled`` false the gap-filled samples of the clean
 table are missing (NaN) in the marker array the fits use, so they enter neither the marker fit
 nor eq. 5; every ``stats.json`` counts the marker samples that entered its fit
-(``n_measured_samples``: included nodes x measured markers) and the filled samples at its
-included nodes that were left out (``n_filled_samples_excluded``).
+(``n_measured_samples``: included nodes x measured markers of weight > 0) and the filled samples
+at its included nodes that were left out (``n_filled_samples_excluded``).
+
+Any marker set: the model's markers (``model.json``, in its order, each with its weight) are taken
+by name from the clean table, whose own order may differ.
 """
 
 from __future__ import annotations
@@ -34,8 +37,8 @@ from armocap.ocp.solver import (
     SolveResult,
     SolverSettings,
     epsilon_for,
+    fit_weights,
     full_rate_epsilon,
-    measurement_weights,
     run_solve,
     stats_dict,
     trajectory_table,
@@ -50,9 +53,9 @@ class TrialData:
     model: ArmModel
     mech: Mechanics
     times: np.ndarray  # (N+1,) s, the recording's clock
-    mbar: np.ndarray  # (N+1, 6, 3) m, the fits' markers: NaN where not measured (or filled, see fit_filled)
+    mbar: np.ndarray  # (N+1, m, 3) m, the model's markers in its order: NaN where not measured (or filled)
     ik_q: np.ndarray  # (N+1, 36)
-    filled: np.ndarray  # (N+1, 6) bool, the clean table's <marker>_filled flags
+    filled: np.ndarray  # (N+1, m) bool, the clean table's <marker>_filled flags, the model's order
     fit_filled: bool  # cleaning.fit_filled: whether the filled samples stay in mbar
     source: str = ""  # the clean-marker file the window came from (named in errors)
     shoulder: np.ndarray | None = None  # (N+1, 3) m, a moving shoulder's path s(t); None: fixed
@@ -63,16 +66,19 @@ class TrialData:
 
     @property
     def measured(self) -> np.ndarray:
-        """(N+1, 6) bool: the marker is measured, neither missing nor gap-filled (whatever
-        ``fit_filled`` says: the held-out residual counts measurements only)."""
+        """(N+1, m) bool: the marker is measured, neither missing nor gap-filled (whatever
+        ``fit_filled`` says: the held-out residual counts measurements only; whatever the
+        marker's weight: a distance to a measurement)."""
         return np.isfinite(self.mbar).all(axis=2) & ~self.filled
 
     def sample_counts(self, nodes: np.ndarray) -> dict[str, int]:
-        """``n_measured_samples`` (marker samples in the fit at ``nodes``) and
-        ``n_filled_samples_excluded`` (filled samples at ``nodes`` left out of it)."""
-        w = measurement_weights(self.mbar, nodes)
-        excluded = 0 if self.fit_filled else int(self.filled[nodes].sum())
-        return {"n_measured_samples": int(w.sum()), "n_filled_samples_excluded": excluded}
+        """``n_measured_samples`` (marker samples in the fit at ``nodes``: measured, of weight > 0)
+        and ``n_filled_samples_excluded`` (filled samples at ``nodes`` of markers of weight > 0,
+        left out of it)."""
+        w = fit_weights(self.mech, self.mbar, nodes)
+        weighed = self.mech.marker_weights > 0
+        excluded = 0 if self.fit_filled else int((self.filled[nodes] & weighed[None, :]).sum())
+        return {"n_measured_samples": int((w > 0).sum()), "n_filled_samples_excluded": excluded}
 
 
 def load_trial_data(
@@ -81,7 +87,8 @@ def load_trial_data(
     """Read the model, the clean markers and the IK poses, and build the mechanics at their h.
 
     ``fit_filled`` is ``cleaning.fit_filled``: false leaves the gap-filled samples out of
-    ``mbar`` (NaN), true keeps them as measurements.
+    ``mbar`` (NaN), true keeps them as measurements.  The markers are the model's, in its order,
+    taken by name from the clean table (a model marker the table lacks is a DataError).
     """
     model = ArmModel.from_json(model_path)
     clean = read_clean_columns(str(clean_path))
@@ -117,15 +124,20 @@ def load_trial_data(
                 file=str(clean_path),
                 field="shoulder_x",
             )
+    try:
+        mbar = measured_marker_array(clean, fit_filled=fit_filled, names=model.marker_names)
+        filled = filled_mask(clean, model.marker_names)
+    except DataError as exc:
+        raise exc.with_context(trial=trial, file=str(clean_path)) from None
     # h is rounded to 1e-9 s so that a recording's float time stamps give one reproducible step
     return TrialData(
         model=model,
         mech=build_mechanics(model, round(h, 9)),
         shoulder=shoulder,
         times=times,
-        mbar=measured_marker_array(clean, fit_filled=fit_filled),
+        mbar=mbar,
         ik_q=np.column_stack([ik[c] for c in cols]),
-        filled=filled_mask(clean),
+        filled=filled,
         fit_filled=bool(fit_filled),
         source=str(clean_path),
     )
@@ -175,7 +187,8 @@ def marker_fit_step(
         epsilon=np.inf, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder,
     )  # fmt: skip
     residuals = marker_residual_norms(data.mech, result.q, data.mbar)
-    per_node = np.nansum(residuals**2, axis=1)
+    # r_k = sum_j w_j ||C_j q_k - mbar_kj||^2 over the measured markers: the fit's S per node
+    per_node = np.nansum(data.mech.marker_weights * residuals**2, axis=1)
     extra = {
         "trial": trial,
         "residual_per_node": per_node.tolist(),

@@ -1,7 +1,8 @@
 """The motion as a stick figure: one animation frame per node, solutions side by side in 3-D.
 
 Each frame draws the three segments as a stick figure, shoulder centre -> elbow centre -> wrist
-centre -> hand marker, with the six model markers, for
+centre -> hand point (the model marker ``hand``, else the hand body's first marker; without one the
+stick ends at the wrist), with the model's markers (any set), for
 
 * the 100 Hz solution (every measurement enters eq. 5; the same objective, or the marker fit),
 * the same objective at one low rate (every n-th measurement enters eq. 5),
@@ -65,7 +66,26 @@ TIME_TOLERANCE = 1e-6
 """s: two tables' nodes are the same node when their times agree to this."""
 
 HAND_POINT = "hand"
-"""The model marker that ends the stick figure (the hand segment's point)."""
+"""The model marker that ends the stick figure (the hand segment's point), where the model has it
+(:func:`hand_point`)."""
+
+HAND_BODY = 2
+"""The hand's body index (0 upper arm, 1 forearm, 2 hand)."""
+
+_COUNT_WORDS = (
+    "one",
+    "two",
+    "three",
+    "four",
+    "five",
+    "six",
+    "seven",
+    "eight",
+    "nine",
+    "ten",
+    "eleven",
+    "twelve",
+)
 
 _XYZ = ("x", "y", "z")
 
@@ -78,7 +98,24 @@ JOINT_COLUMNS: tuple[str, ...] = tuple(c for j in JOINT_NAMES for c in _cols(j))
 """Joint-centre columns of every table drawn: ``shoulder_x`` .. ``wrist_z`` (m)."""
 
 MARKER_COLUMNS: tuple[str, ...] = tuple(c for m in MODEL_MARKERS for c in _cols(m))
-"""Marker columns: ``el_in_x`` .. ``hand_z`` (m)."""
+"""The paper's six markers' columns: ``el_in_x`` .. ``hand_z`` (m); a model's own set:
+:func:`marker_columns`."""
+
+
+def marker_columns(names: Sequence[str]) -> tuple[str, ...]:
+    """The columns ``<m>_x, <m>_y, <m>_z`` of the markers ``names``, in order."""
+    return tuple(c for m in names for c in _cols(m))
+
+
+def hand_point(model: ArmModel | None, names: Sequence[str]) -> str | None:
+    """The marker that ends the stick figure: :data:`HAND_POINT` where ``names`` has it, else the
+    first of ``names`` on the hand body (by the ``model``; None without a model), else None."""
+    if HAND_POINT in names:
+        return HAND_POINT
+    if model is None:
+        return None
+    return next((n for n in names if n in model.markers and model.markers[n].body == HAND_BODY), None)
+
 
 Q_COLUMNS: tuple[str, ...] = tuple(f"q{i}" for i in range(36))
 """Configuration columns ``q0`` .. ``q35``."""
@@ -94,9 +131,10 @@ class Motion:
         Legend text.
     sticks
         Shoulder, elbow and wrist centres and the hand point per node (world, m), shape (N, 4, 3);
-        NaN where unknown (the truth's hand point when the truth file has no hand marker).
+        NaN where unknown (the truth's hand point when the truth file has no hand marker, a
+        model without a marker on the hand).
     markers
-        The six model markers per node (world, m), shape (N, 6, 3), or None (not drawn).
+        The model markers per node (world, m), shape (N, m, 3), or None (not drawn).
     colour
         A matplotlib colour.
     linestyle
@@ -125,6 +163,12 @@ def _require(table: pd.DataFrame, columns: Sequence[str], file: str | Path | Non
         )
 
 
+def _count(n: int) -> str:
+    """The note's words for n markers, e.g. 'six model markers' (numbers up to twelve spelt out)."""
+    word = _COUNT_WORDS[n - 1] if 1 <= n <= len(_COUNT_WORDS) else str(n)
+    return f"{word} model marker" + ("" if n == 1 else "s")
+
+
 def _points(table: pd.DataFrame, names: Sequence[str]) -> np.ndarray:
     """Points ``<name>_x..z`` of ``table`` per row, shape (N, len(names), 3)."""
     cols = [c for n in names for c in _cols(n)]
@@ -135,6 +179,7 @@ def stick_points(
     table: pd.DataFrame,
     *,
     model: ArmModel | None = None,
+    names: Sequence[str] | None = None,
     file: str | Path | None = None,
     trial: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -148,16 +193,20 @@ def stick_points(
         ``q0`` .. ``q35`` (the baseline table, which holds no markers).
     model
         The personalised model; its marker sites place the markers from ``q`` when the table
-        has no marker columns.
+        has no marker columns, and tell which marker is on the hand.
+    names
+        The markers to draw, in order; default the model's (``model.marker_names``), without a
+        model the paper's six.
     file, trial
         Named in the error when a column is missing.
 
     Returns
     -------
     sticks : numpy.ndarray
-        Shoulder, elbow, wrist centres and the hand point (m), shape (N, 4, 3).
+        Shoulder, elbow, wrist centres and the hand point (m), shape (N, 4, 3); the hand point is
+        NaN when no marker is on the hand (:func:`hand_point`).
     markers : numpy.ndarray
-        The six model markers in :data:`armocap.names.MODEL_MARKERS` order (m), shape (N, 6, 3).
+        The markers ``names`` in that order (m), shape (N, m, 3).
 
     Raises
     ------
@@ -165,15 +214,21 @@ def stick_points(
         When a needed column is missing (naming the file and the first missing column).
     """
     _require(table, JOINT_COLUMNS, file, trial)
-    if all(c in table.columns for c in MARKER_COLUMNS) or model is None:
-        _require(table, MARKER_COLUMNS, file, trial)
-        markers = _points(table, MODEL_MARKERS)
+    names = tuple(MODEL_MARKERS if model is None else model.marker_names) if names is None else tuple(names)
+    columns = marker_columns(names)
+    if all(c in table.columns for c in columns) or model is None:
+        _require(table, columns, file, trial)
+        markers = _points(table, names)
     else:
         _require(table, Q_COLUMNS, file, trial)
         q = table[list(Q_COLUMNS)].to_numpy(dtype=float)
-        c = model.marker_matrix(MODEL_MARKERS)
-        markers = (q @ c.T).reshape(len(table), len(MODEL_MARKERS), 3)
-    hand = markers[:, MODEL_MARKERS.index(HAND_POINT) : MODEL_MARKERS.index(HAND_POINT) + 1]
+        c = model.marker_matrix(names)
+        markers = (q @ c.T).reshape(len(table), len(names), 3)
+    tip = hand_point(model, names)
+    if tip is None:
+        hand = np.full((len(table), 1, 3), np.nan)
+    else:
+        hand = markers[:, names.index(tip) : names.index(tip) + 1]
     sticks = np.concatenate([_points(table, JOINT_NAMES), hand], axis=1)
     return sticks, markers
 
@@ -345,7 +400,7 @@ def animate_motion(
         The solutions to draw, each over the same N nodes (drawn in this order, legend likewise);
         the first one is the close-up's centre.
     measured
-        The measured markers (m), shape (N, 6, 3); NaN where a marker was not measured.
+        The measured markers (m), shape (N, m, 3); NaN where a marker was not measured.
     times
         Node times (s, the recording's clock), shape (N,); the frame title shows them.
     included
@@ -369,7 +424,9 @@ def animate_motion(
     if not motions:
         raise DataError("no motion to draw", field="motions")
     for m in motions:
-        if m.sticks.shape != (n, 4, 3) or (m.markers is not None and m.markers.shape != (n, 6, 3)):
+        if m.sticks.shape != (n, 4, 3) or (
+            m.markers is not None and m.markers.shape != (n, *measured.shape[1:])
+        ):
             raise DataError(f"'{m.label}' has {m.sticks.shape[0]} nodes, expected {n}", field="t")
     rotation, axis_labels = vertical_view(gravity)
 
@@ -435,7 +492,7 @@ def animate_motion(
     # The legend and the note are the same in every frame but cost half a frame's drawing as text:
     # drawn once into an image strip at the frames' resolution, which each frame only pastes.
     strip = _static_strip(
-        handles, "stick: shoulder, elbow, wrist centre, hand point; dots: the six model markers"
+        handles, f"stick: shoulder, elbow, wrist centre, hand point; dots: the {_count(measured.shape[1])}"
     )
     strip_ax = fig.add_axes((0.0, 0.0, 1.0, STRIP_HEIGHT / FIGSIZE[1]))
     strip_ax.imshow(strip, interpolation="none", aspect="auto")
@@ -599,7 +656,8 @@ def make_animation(
         raise DataError(f"holds no rows of rate_n = {rate}", trial=trial, file=baseline_path, field="rate_n")
     base = _at_times(base, times, baseline_path, trial)
     clean = _at_times(_read(clean_path, trial), times, clean_path, trial)
-    _require(clean, MARKER_COLUMNS, clean_path, trial)
+    names = model.marker_names
+    _require(clean, marker_columns(names), clean_path, trial)
 
     full_label = LABELS.get(full_experiment, full_experiment)
     low_label = LABELS.get(low_experiment, low_experiment)
@@ -608,11 +666,15 @@ def make_animation(
     motions = [
         Motion(
             f"{full_hz}, {full_label}",
-            *stick_points(full, file=full_path, trial=trial),
+            *stick_points(full, model=model, file=full_path, trial=trial),
             colour="C0",
             linewidth=3.6,
         ),
-        Motion(f"{rate_hz}, {low_label}", *stick_points(low, file=low_path, trial=trial), colour="C1"),
+        Motion(
+            f"{rate_hz}, {low_label}",
+            *stick_points(low, model=model, file=low_path, trial=trial),
+            colour="C1",
+        ),
         Motion(
             f"{rate_hz}, {LABELS[BASELINE]}",
             *stick_points(base, model=model, file=baseline_path, trial=trial),
@@ -622,15 +684,20 @@ def make_animation(
     ]
     if truth_path is not None:
         truth = read_truth(truth_path, times, trial)
-        hand = _cols(HAND_POINT)
-        tip = truth[hand].to_numpy(dtype=float)[:, None, :] if set(hand) <= set(truth.columns) else None
+        tip_name = hand_point(model, names)
+        hand = _cols(tip_name) if tip_name is not None else []
+        tip = (
+            truth[hand].to_numpy(dtype=float)[:, None, :]
+            if hand and set(hand) <= set(truth.columns)
+            else None
+        )
         sticks = _points(truth, JOINT_NAMES)
         sticks = np.concatenate([sticks, tip if tip is not None else np.full((n, 1, 3), np.nan)], axis=1)
         motions.append(Motion("truth (joint centres)", sticks, None, colour="black", linestyle=":"))
 
     frames = animate_motion(
         motions,
-        _points(clean, MODEL_MARKERS),
+        _points(clean, names),
         times,
         included_nodes(n - 1, rate),
         gravity=model.gravity,
@@ -658,7 +725,9 @@ __all__ = [
     "animate_motion",
     "clip_polyline",
     "count_frames",
+    "hand_point",
     "make_animation",
+    "marker_columns",
     "save_animation",
     "stick_points",
     "vertical_view",

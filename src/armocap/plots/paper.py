@@ -10,8 +10,8 @@ Column contracts
 trajectory
     One row per node k = 0..N: ``t`` (s, recording clock), ``q0``..``q35``, ``tau0``..``tau6``
     (N m; tau_k acts on [t_k, t_{k+1}], last row NaN; 0-2 shoulder, 3-4 elbow about n_a, n_b,
-    5-6 wrist about n_a, n_b), ``<m>_x/_y/_z`` and ``<m>_res`` (m) for the six model markers,
-    joint centres ``shoulder_x`` .. ``wrist_z``.
+    5-6 wrist about n_a, n_b), ``<m>_x/_y/_z`` and ``<m>_res`` (m) for each model marker (the
+    paper's six, or the trial's own set), joint centres ``shoulder_x`` .. ``wrist_z``.
 errors
     One row per solve: ``trial``, ``objective``, ``init``, ``rate_n``, ``rate_hz``, ``status``,
     ``iterations``, ``solve_s``, ``error_mean``, ``error_std``, ``heldout_residual_rms`` and,
@@ -30,6 +30,7 @@ from __future__ import annotations
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 import matplotlib.colors as mcolors
 import matplotlib.pyplot as plt
@@ -42,9 +43,10 @@ from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
 from armocap.errors import DataError
+from armocap.io.tables import residual_marker_names
 from armocap.measures import format_rate, reduced_rate, torque_deviation, zigzag_ratio
 from armocap.names import BASELINE, BODY_NAMES, GRID_OBJECTIVES, INITS, MARKER_FIT, MODEL_MARKERS
-from armocap.plots.style import MARKER_COLOURS, apply_style
+from armocap.plots.style import apply_style, marker_colours
 
 EXPERIMENTS_FIG3: tuple[str, ...] = (MARKER_FIT, *GRID_OBJECTIVES)
 """The four experiments of Fig. 3 (Section 3.2.1 first)."""
@@ -281,8 +283,8 @@ def plot_marker_residuals(trajectories: Mapping[str, pd.DataFrame]) -> plt.Figur
     trajectories
         Experiment name (e.g. ``"marker_fit"``, ``"feasible"``, ``"min_torque"``,
         ``"min_torque_change"``) -> its trajectory table at 100 Hz; panels follow the mapping's
-        order. Needs ``t`` and ``<m>_res`` (m) for the six model markers; NaN residuals
-        (unmeasured markers) are left as gaps.
+        order. Needs ``t`` and ``<m>_res`` (m) for the model markers (any set: each table's
+        ``<m>_res`` columns are drawn); NaN residuals (unmeasured markers) are left as gaps.
 
     Returns
     -------
@@ -304,16 +306,23 @@ def plot_marker_residuals(trajectories: Mapping[str, pd.DataFrame]) -> plt.Figur
         squeeze=False,
         layout="constrained",
     )
-    linestyles = {"el": "-", "wr": "--", "ha": ":"}
+    linestyles = {"el": "-", "wr": "--", "ha": ":"}  # by the paper's names; other markers "-."
+    markers = {name: residual_marker_names(traj) for name, traj in trajectories.items()}
+    colours = marker_colours(list(dict.fromkeys(m for names in markers.values() for m in names)))
     for i, (ax, (name, traj)) in enumerate(zip(axes.flat, trajectories.items())):
-        _require_columns(traj, ["t", *(f"{m}_res" for m in MODEL_MARKERS)], f"trajectory of '{name}'")
+        _require_columns(traj, ["t"], f"trajectory of '{name}'")
+        if not markers[name]:
+            raise DataError(
+                f"trajectory of '{name}' has no <marker>_res column; see armocap.plots.paper' contracts",
+                field="<marker>_res",
+            )
         t = time_in_motion(traj)
-        for m in MODEL_MARKERS:
+        for m in markers[name]:
             ax.plot(
                 t,
                 1000.0 * traj[f"{m}_res"].to_numpy(dtype=float),
-                color=MARKER_COLOURS[m],
-                linestyle=linestyles[m[:2]],
+                color=colours[m],
+                linestyle=linestyles.get(m[:2], "-."),
                 lw=1.5,
                 label=m,
             )
@@ -327,9 +336,17 @@ def plot_marker_residuals(trajectories: Mapping[str, pd.DataFrame]) -> plt.Figur
         visible = [ax for ax in axes[:, j] if ax.get_visible()]
         visible[-1].set_xlabel(_TIME_LABEL)
         visible[-1].xaxis.set_tick_params(labelbottom=True)
-    handles, labels = axes.flat[0].get_legend_handles_labels()
+    legend: dict[str, Any] = {}  # every marker drawn, once, in the order drawn
+    for ax in axes.flat[:n]:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            legend.setdefault(label, handle)
     fig.legend(
-        handles, labels, loc="outside upper center", ncols=len(MODEL_MARKERS), frameon=False, handlelength=2.6
+        list(legend.values()),
+        list(legend),
+        loc="outside upper center",
+        ncols=min(len(legend), len(MODEL_MARKERS)),
+        frameon=False,
+        handlelength=2.6,
     )
     return fig
 

@@ -7,6 +7,7 @@ Figures read result tables (never solver objects) and return matplotlib figures;
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 
 import matplotlib
 
@@ -22,6 +23,17 @@ PRINT_DPI = 300
 MARKER_COLOURS = dict(
     zip(("el_in", "el_out", "el_tip", "wr_th", "wr_pi", "hand"), sns.color_palette("colorblind", 6))
 )
+"""The colour of each of the paper's six markers, the same in every figure."""
+
+
+def marker_colours(names: Sequence[str]) -> dict[str, tuple[float, float, float]]:
+    """A colour per marker of any set: the paper's markers keep :data:`MARKER_COLOURS`, the others
+    take the colour-blind palette's remaining colours in ``names`` order (then evenly spaced hues)."""
+    extra = [n for n in names if n not in MARKER_COLOURS]
+    pool = list(sns.color_palette("colorblind", 10))[len(MARKER_COLOURS) :]
+    if len(extra) > len(pool):
+        pool += list(sns.color_palette("husl", len(extra) - len(pool)))
+    return {n: MARKER_COLOURS[n] if n in MARKER_COLOURS else pool[extra.index(n)] for n in names}
 
 
 def apply_style() -> None:
