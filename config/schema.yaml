@@ -42,6 +42,14 @@ definitions:
         exclusiveMinimum: 0
         maximum: 180
         default: 135
+      cluster_max_residual:
+        description: >
+          the largest RMS residual (m) of a technical cluster's rigid fit in a frame; beyond it (a
+          loose or swapped marker) the landmarks it carries are missing in that frame, a gap
+          filled or refused as any gap
+        type: number
+        exclusiveMinimum: 0
+        default: 0.005
       fit_filled:
         description: >
           whether gap-filled samples (the clean table's <marker>_filled = 1) count as measurements
@@ -80,6 +88,7 @@ definitions:
       swap_jump: {type: [number, "null"], exclusiveMinimum: 0}
       swap_turn: {type: number, exclusiveMinimum: 0, maximum: 180}
       fit_filled: {type: boolean}
+      cluster_max_residual: {type: number, exclusiveMinimum: 0}
       lowpass:
         type: object
         additionalProperties: false
@@ -116,17 +125,83 @@ properties:
           minItems: 2
           maxItems: 2
         markers:
-          description: the file's label for each model marker
+          description: >
+            the model markers, in order: name -> the motion file's label (short form; the paper's
+            six names el_in, el_out, el_tip, wr_th, wr_pi, hand have their bodies), or name ->
+            {label, body, source, weight}. The elbow needs el_in and el_out, the wrist wr_th and
+            wr_pi, the hand hand; any other marker is an extra one on its body
+          type: object
+          minProperties: 1
+          propertyNames:
+            pattern: "^[A-Za-z][A-Za-z0-9_]*$"
+          additionalProperties:
+            type: [string, object]
+            minLength: 1
+            additionalProperties: false
+            required: [label]
+            properties:
+              label:
+                description: the label in the motion file (source motion) or in the static trial (source static)
+                $ref: "#/definitions/label"
+              body:
+                description: the body the marker sits on (required for a name other than the paper's six)
+                type: string
+                enum: [upper_arm, forearm, hand]
+              source:
+                description: >
+                  motion: the label is tracked in the motion file; static: a landmark located in
+                  the static trial and carried by its body's cluster (trials.<trial>.clusters)
+                type: string
+                enum: [motion, static]
+                default: motion
+              weight:
+                description: the marker's weight in the marker fit and eq. 5 (0 leaves it out of both)
+                type: number
+                minimum: 0
+                default: 1.0
+        static:
+          description: >
+            a static calibration trial (CAST): the landmarks with source static are located in it
+            relative to their body's cluster
           type: object
           additionalProperties: false
-          required: [el_in, el_out, el_tip, wr_th, wr_pi, hand]
+          required: [file, window]
           properties:
-            el_in: {$ref: "#/definitions/label"}
-            el_out: {$ref: "#/definitions/label"}
-            el_tip: {$ref: "#/definitions/label"}
-            wr_th: {$ref: "#/definitions/label"}
-            wr_pi: {$ref: "#/definitions/label"}
-            hand: {$ref: "#/definitions/label"}
+            file:
+              description: the static recording, relative to the project root or absolute
+              type: string
+              minLength: 1
+            format:
+              description: file format; if absent, taken from the extension (as for the motion file)
+              type: string
+              enum: [optitrack_csv, c3d, trc, vicon_csv]
+            window:
+              description: the frames to average over [start, end] in s from the first sample
+              type: array
+              items: {type: number, minimum: 0}
+              minItems: 2
+              maxItems: 2
+        clusters:
+          description: per body, the labels of its rigid technical cluster (three or more), tracked in both trials
+          type: object
+          additionalProperties: false
+          properties:
+            upper_arm: {type: array, items: {$ref: "#/definitions/label"}, minItems: 3}
+            forearm: {type: array, items: {$ref: "#/definitions/label"}, minItems: 3}
+            hand: {type: array, items: {$ref: "#/definitions/label"}, minItems: 3}
+        personalise:
+          description: where the arm's geometry comes from
+          type: object
+          additionalProperties: false
+          properties:
+            from:
+              description: >
+                first_frame: the motion window's first frame (the paper); static: the static
+                trial's mean pose (then placed in the first frame by inverse kinematics)
+              type: string
+              enum: [first_frame, static]
+              default: first_frame
+          default: {}
         shoulder:
           description: >
             the shoulder centre. A list of labels: their centroid, fixed in space (the paper's
@@ -159,6 +234,14 @@ properties:
               type: string
               enum: [centroid, sphere_fit]
               default: centroid
+            frame:
+              description: >
+                sphere_fit only: cluster (the centre is fixed in the labels' cluster frame, moving
+                with it) or lab (a point fixed in the lab about which the elbow centre moves: the
+                effective pivot of a still trunk; the labels are then not used for the centre)
+              type: string
+              enum: [cluster, lab]
+              default: cluster
             offset:
               description: >
                 sphere_fit only: added to the fitted centre in the cluster's frame (m; the frame's
@@ -228,7 +311,9 @@ properties:
     additionalProperties: false
     properties:
       pairs:
-        description: marker pairs on one rigid segment whose distance should be constant (Table 1)
+        description: >
+          marker pairs on one rigid segment whose distance should be constant (Table 1); a pair
+          naming a marker that a trial does not have is left out for that trial, with a note in its log
         type: array
         minItems: 1
         items:
@@ -236,8 +321,8 @@ properties:
           additionalProperties: false
           required: [a, b]
           properties:
-            a: {type: string, enum: [el_in, el_out, el_tip, wr_th, wr_pi, hand]}
-            b: {type: string, enum: [el_in, el_out, el_tip, wr_th, wr_pi, hand]}
+            a: {type: string, minLength: 1}
+            b: {type: string, minLength: 1}
             name: {type: string}
         default:
           - {a: el_in, b: el_out, name: "Lateral/medial epicondyl"}

@@ -23,7 +23,16 @@ from armocap.config import (
     validate_config,
 )
 from armocap.errors import ConfigError
-from armocap.names import EPSILON_RULES, GRID_OBJECTIVES, INITS, MODEL_MARKERS, SOLVERS
+from armocap.names import (
+    BODY_NAMES,
+    EPSILON_RULES,
+    GRID_OBJECTIVES,
+    INITS,
+    MARKER_SOURCES,
+    MODEL_MARKERS,
+    PAPER_MARKER_BODIES,
+    SOLVERS,
+)
 from armocap.ocp.solver import OCPSettings, SolverSettings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,6 +53,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
         "max_gap": 0.1,
         "swap_jump": 0.2,
         "swap_turn": 135,
+        "cluster_max_residual": 0.005,
         "fit_filled": False,
         "lowpass": {"enabled": False, "cutoff_hz": 6.0, "order": 4},
     }
@@ -82,7 +92,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
             "trials.steering.subject.height",
             "maximum",
         ),
-        (lambda c: c["trials"]["steering"]["markers"].pop("el_tip"), "trials.steering.markers", "el_tip"),
+        (lambda c: c["trials"]["steering"]["markers"].pop("el_out"), "trials.steering.markers", "the elbow"),
         (
             lambda c: c["trials"]["steering"].update(hand_offset=[0, 0]),
             "trials.steering.hand_offset",
@@ -92,7 +102,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
         (lambda c: c["cleaning"].update(gap_fill="spline"), "cleaning.gap_fill", "is not one of"),
         (lambda c: c["cleaning"].update(max_gap=0), "cleaning.max_gap", "less than or equal"),
         (lambda c: c.update(cleanin={}), "cleanin", "did you mean 'cleaning'"),
-        (lambda c: c["sta"]["pairs"].append({"a": "el_in", "b": "elbow"}), "sta.pairs.4.b", "is not one of"),
+        (lambda c: c["sta"]["pairs"].append({"a": "el_in", "b": ""}), "sta.pairs.4.b", "should be non-empty"),
     ],
 )
 def test_bad_config_names_trial_and_field(config: dict, mutate, field: str, words: str) -> None:
@@ -170,7 +180,8 @@ def schema_fields(schema: dict) -> list[tuple[tuple, dict]]:
         for name, sub in node.get("properties", {}).items():
             walk(path + (name,), sub)
         if isinstance(node.get("additionalProperties"), dict):
-            walk(path + ("steering",), node["additionalProperties"])
+            # a free key: the trial 'steering', a marker 'el_in'
+            walk(path + ("el_in" if path[-1:] == ("markers",) else "steering",), node["additionalProperties"])
         if isinstance(node.get("items"), dict):
             walk(path + (0,), node["items"])
 
@@ -193,11 +204,23 @@ def wrong_value(node: dict):
     return WRONG_VALUE[types[0]]
 
 
+# containers the shipped config does not have, written out valid so that one wrong value in them
+# is the first error
+ABSENT = {
+    "static": {"file": "data/raw/steering_quarter_turn.csv", "window": [0.0, 0.1]},
+    "upper_arm": ["A1", "A2", "A3"],
+    "forearm": ["F1", "F2", "F3"],
+    "hand": ["H1", "H2", "H3"],
+}
+
+
 def set_path(config: dict, path: tuple, value) -> None:
     node = config
     for i, part in enumerate(path[:-1]):
         if isinstance(node, dict):
-            child = node.setdefault(part, {})
+            child = node.setdefault(part, copy.deepcopy(ABSENT.get(part, {})))
+            if isinstance(child, str) and isinstance(path[i + 1], str):  # a marker's short form
+                child = node[part] = {"label": child}
             if isinstance(child, list) and isinstance(path[i + 1], str):
                 # the object form of a list-or-object key (shoulder), its defaults written out
                 props = load_yaml(SCHEMA)["properties"]["trials"]["additionalProperties"]["properties"]
@@ -340,6 +363,10 @@ OPTIONAL = {
     ("TrialConfig", "format"),
     ("TrialConfig", "truth"),
     ("TrialConfig", "shoulder_spec"),
+    ("TrialConfig", "marker_specs"),
+    ("TrialConfig", "static"),
+    ("TrialConfig", "clusters"),
+    ("TrialConfig", "personalise_from"),
 }  # absent: not given
 
 
@@ -405,7 +432,10 @@ def test_the_schema_enums_are_the_names() -> None:
     assert tuple(schema["properties"]["solver"]["properties"]["name"]["enum"]) == SOLVERS
     assert tuple(schema["properties"]["ocp"]["properties"]["epsilon_rule"]["enum"]) == EPSILON_RULES
     trial = schema["properties"]["trials"]["additionalProperties"]["properties"]
-    assert tuple(trial["markers"]["properties"]) == MODEL_MARKERS
-    assert tuple(trial["markers"]["required"]) == MODEL_MARKERS
-    pair = schema["properties"]["sta"]["properties"]["pairs"]["items"]["properties"]
-    assert tuple(pair["a"]["enum"]) == tuple(pair["b"]["enum"]) == MODEL_MARKERS
+    marker = trial["markers"]["additionalProperties"]["properties"]
+    assert tuple(marker["body"]["enum"]) == BODY_NAMES
+    assert tuple(marker["source"]["enum"]) == MARKER_SOURCES
+    assert set(PAPER_MARKER_BODIES) == set(MODEL_MARKERS)
+    assert tuple(trial["clusters"]["properties"]) == BODY_NAMES
+    pairs = schema["properties"]["sta"]["properties"]["pairs"]["default"]
+    assert {m for p in pairs for m in (p["a"], p["b"])} <= set(MODEL_MARKERS)

@@ -209,6 +209,7 @@ def test_to_dict_is_plain_json() -> None:
         "centre_sd_m",
         "cluster_rms_max_m",
         "n_frames_no_pose",
+        "reference_m",
     }
     assert d["n_frames"] == 240 and d["n_frames_no_pose"] == 0
 

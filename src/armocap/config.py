@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 from armocap.errors import ConfigError
-from armocap.names import MODEL_MARKERS
+from armocap.names import JOINT_LANDMARKS, PAPER_MARKER_BODIES
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "config" / "schema.yaml"
 """The config schema of the checkout this package is installed from: the one file with defaults."""
@@ -178,6 +178,7 @@ def validate_config(
         if (
             isinstance(shoulder, Mapping)
             and shoulder["centre"] == "sphere_fit"
+            and shoulder["frame"] == "cluster"
             and len(shoulder["labels"]) < 3
         ):
             raise ConfigError(
@@ -188,18 +189,59 @@ def validate_config(
                 file=file,
                 field=f"trials.{name}.shoulder.labels",
             )
-        seen: dict[str, str] = {}
-        for marker in MODEL_MARKERS:
-            label = trial["markers"][marker]
-            if label in seen:
+        for joint, needed in JOINT_LANDMARKS.items():
+            missing = [m for m in needed if m not in trial["markers"]]
+            if missing:
                 raise ConfigError(
-                    f"model marker {marker} has the same label as {seen[label]} ('{label}'); "
+                    f"the marker set cannot define the {joint}: personalisation needs {', '.join(needed)}; "
+                    f"missing: {', '.join(missing)}",
+                    trial=name,
+                    file=file,
+                    field=f"trials.{name}.markers",
+                )
+        seen: dict[tuple[str, str], str] = {}
+        for marker, entry in trial["markers"].items():
+            spec = MarkerSpec.of(marker, entry)
+            where = f"trials.{name}.markers.{marker}"
+            if spec.body is None:
+                raise ConfigError(
+                    f"model marker '{marker}' is not one of the paper's six ({', '.join(PAPER_MARKER_BODIES)}), "
+                    f"so it needs its body: write {{label: {spec.label}, body: upper_arm | forearm | hand}}",
+                    trial=name,
+                    file=file,
+                    field=where,
+                )
+            if spec.source == "static":
+                clusters = trial.get("clusters") or {}
+                missing = [k for k in ("static",) if k not in trial] + (
+                    [] if spec.body in clusters else [f"clusters.{spec.body}"]
+                )
+                if missing:
+                    raise ConfigError(
+                        f"model marker '{marker}' is a landmark of the static trial (source static), "
+                        f"carried by the {spec.body.replace('_', ' ')}'s cluster: the trial needs "
+                        f"{' and '.join(missing)}",
+                        trial=name,
+                        file=file,
+                        field=f"trials.{name}.{missing[0]}",
+                    )
+            key = (spec.source, spec.label)
+            if key in seen:
+                raise ConfigError(
+                    f"model marker {marker} has the same label as {seen[key]} ('{spec.label}'); "
                     f"every model marker needs its own label",
                     trial=name,
                     file=file,
-                    field=f"trials.{name}.markers.{marker}",
+                    field=where,
                 )
-            seen[label] = marker
+            seen[key] = marker
+        if trial["personalise"]["from"] == "static" and "static" not in trial:
+            raise ConfigError(
+                "personalise.from static needs a static trial (trials.<trial>.static)",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.personalise.from",
+            )
     return config
 
 
@@ -236,6 +278,9 @@ class CleaningSettings:
         Largest turn (degrees) of the direction between two markers on one segment from one
         sample to the next; a larger turn (two labels exchanged on one segment reverse it) is
         reported as a marker swap.
+    cluster_max_residual
+        Largest RMS residual (m) of a technical cluster's rigid fit in a frame; beyond it the
+        landmarks the cluster carries are missing in that frame (a gap).
     lowpass
         Optional zero-lag low-pass filter.
     """
@@ -244,6 +289,7 @@ class CleaningSettings:
     max_gap: float
     swap_jump: float | None
     swap_turn: float
+    cluster_max_residual: float
     lowpass: LowpassSettings
 
     @classmethod
@@ -255,6 +301,7 @@ class CleaningSettings:
             max_gap=float(d["max_gap"]),
             swap_jump=None if d["swap_jump"] is None else float(d["swap_jump"]),
             swap_turn=float(d["swap_turn"]),
+            cluster_max_residual=float(d["cluster_max_residual"]),
             lowpass=LowpassSettings(
                 enabled=bool(lp["enabled"]), cutoff_hz=float(lp["cutoff_hz"]), order=int(lp["order"])
             ),
@@ -264,6 +311,52 @@ class CleaningSettings:
     def default(cls, **changes: Any) -> CleaningSettings:
         """The schema's defaults, with ``changes`` (for tests, benchmarks and notebooks)."""
         return replace(cls.from_dict(schema_defaults("cleaning")), **changes)
+
+
+@dataclass(frozen=True)
+class MarkerSpec:
+    """One model marker of a trial's marker set (``trials.<trial>.markers.<name>``).
+
+    Attributes
+    ----------
+    label
+        The label in the motion file (``source`` motion) or in the static trial (``static``).
+    body
+        ``upper_arm``, ``forearm`` or ``hand``; None where a name outside the paper's six gives
+        none (an error of the config).
+    source
+        ``motion`` (tracked in the motion file) or ``static`` (a landmark of the static trial
+        carried by its body's cluster).
+    weight
+        The marker's weight in the marker fit and eq. 5.
+    """
+
+    label: str
+    body: str | None
+    source: str
+    weight: float
+
+    @classmethod
+    def of(cls, name: str, entry: Any) -> MarkerSpec:
+        """From a validated entry: a label (short form) or an object (every key present but ``body``
+        where the schema fills the defaults); the paper's six names know their bodies."""
+        if isinstance(entry, Mapping):
+            return cls(
+                label=str(entry["label"]),
+                body=str(entry["body"]) if "body" in entry else PAPER_MARKER_BODIES.get(name),
+                source=str(entry["source"]),
+                weight=float(entry["weight"]),
+            )
+        return cls(label=str(entry), body=PAPER_MARKER_BODIES.get(name), source="motion", weight=1.0)
+
+
+@dataclass(frozen=True)
+class StaticSpec:
+    """A static calibration trial: its file, format (None: from the extension) and window (s)."""
+
+    file: Path
+    format: str | None
+    window: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -278,6 +371,8 @@ class ShoulderSpec:
     centre
         ``centroid`` of the labels or ``sphere_fit`` (the functional centre in the labels'
         cluster frame, :mod:`armocap.preprocess.shoulder`).
+    frame
+        The sphere fit's frame: ``cluster`` (the labels' cluster) or ``lab`` (a fixed pivot).
     offset
         Added to the fitted centre in the cluster's frame (m), sphere_fit only.
     max_residual
@@ -288,6 +383,7 @@ class ShoulderSpec:
 
     mode: str
     centre: str
+    frame: str
     offset: tuple[float, float, float]
     max_residual: float
     min_spread_deg: float
@@ -298,6 +394,7 @@ class ShoulderSpec:
         return cls(
             mode=str(d["mode"]),
             centre=str(d["centre"]),
+            frame=str(d["frame"]),
             offset=tuple(float(x) for x in d["offset"]),  # type: ignore[arg-type]
             max_residual=float(d["max_residual"]),
             min_spread_deg=float(d["min_spread_deg"]),
@@ -330,6 +427,18 @@ class TrialConfig:
     format: str | None = None  # absent: from the extension
     truth: Path | None = None  # absent: no ground truth
     shoulder_spec: ShoulderSpec | None = None  # absent (the list form): a fixed centroid
+    marker_specs: Mapping[str, MarkerSpec] | None = None  # absent: the paper's six, short form
+    static: StaticSpec | None = None  # absent: no static trial
+    clusters: Mapping[str, tuple[str, ...]] | None = None  # absent: no technical clusters
+    personalise_from: str | None = None  # absent: first_frame
+
+    @property
+    def specs(self) -> dict[str, MarkerSpec]:
+        """Every model marker's spec, in the trial's order (absent: the labels of ``markers``
+        with the paper's bodies)."""
+        if self.marker_specs is not None:
+            return dict(self.marker_specs)
+        return {m: MarkerSpec.of(m, label) for m, label in self.markers.items()}
 
     @property
     def shoulder_mode(self) -> str:
@@ -350,18 +459,23 @@ class TrialConfig:
             return path if path.is_absolute() else root / path
 
         try:
-            missing = [m for m in MODEL_MARKERS if m not in d["markers"]]
-            if missing:
-                raise ConfigError(
-                    f"no label given for model marker(s) {', '.join(missing)}",
-                    trial=name,
-                    field=f"trials.{name}.markers",
-                )
+            specs = {m: MarkerSpec.of(m, e) for m, e in d["markers"].items()}
+            static = d.get("static")
             return cls(
                 name=name,
                 file=resolve(d["file"]),
                 window=(float(d["window"][0]), float(d["window"][1])),
-                markers={m: str(d["markers"][m]) for m in MODEL_MARKERS},
+                markers={m: spec.label for m, spec in specs.items()},
+                marker_specs=specs,
+                static=None
+                if static is None
+                else StaticSpec(
+                    file=resolve(static["file"]),
+                    format=static.get("format"),
+                    window=(float(static["window"][0]), float(static["window"][1])),
+                ),
+                clusters={b: tuple(map(str, v)) for b, v in (d.get("clusters") or {}).items()} or None,
+                personalise_from=str(d["personalise"]["from"]),
                 shoulder=shoulder_labels(d["shoulder"]),
                 shoulder_spec=(
                     ShoulderSpec.from_dict(d["shoulder"]) if isinstance(d["shoulder"], Mapping) else None

@@ -6,13 +6,39 @@ enums are these names.
 """
 
 MODEL_MARKERS: tuple[str, ...] = ("el_in", "el_out", "el_tip", "wr_th", "wr_pi", "hand")
-"""The six modelled markers of the paper (Fig. 2), in this order everywhere."""
+"""The paper's six model markers (Fig. 2), in its order: the default marker set.  A trial may use
+any other set; downstream of ``markers_clean.tsv`` and ``model.json`` the trial's own markers (and
+their order) are used, and this tuple where a result is compared with the paper's."""
 
 BODY_NAMES: tuple[str, str, str] = ("upper_arm", "forearm", "hand")
 """The three rigid bodies (segments), in the order of q."""
 
+PAPER_MARKER_BODIES: dict[str, str] = {
+    "el_in": "upper_arm",
+    "el_out": "upper_arm",
+    "el_tip": "forearm",
+    "wr_th": "forearm",
+    "wr_pi": "forearm",
+    "hand": "hand",
+}
+"""The body of each of the paper's six markers (Fig. 2): the epicondyles on the upper arm, the
+elbow tip and the styloids on the forearm, the hand marker on the hand."""
+
+JOINT_LANDMARKS: dict[str, tuple[str, ...]] = {
+    "elbow": ("el_in", "el_out"),
+    "wrist": ("wr_th", "wr_pi"),
+    "hand": ("hand",),
+}
+"""What personalisation needs per joint (docs/method.md#personalisation): the elbow's centre and
+flexion axis from the two epicondyles, the wrist's from the two styloids, the hand's long axis
+from the hand marker."""
+
 JOINT_NAMES: tuple[str, str, str] = ("shoulder", "elbow", "wrist")
 """The three joints, each the proximal joint of the body of the same index."""
+
+MARKER_SOURCES: tuple[str, ...] = ("motion", "static")
+"""Where a model marker comes from: tracked in the motion file, or a landmark of the static trial
+carried by its body's cluster."""
 
 SHOULDER_MODES: tuple[str, ...] = ("fixed", "moving")
 """The shoulder's base: fixed in space (the paper) or a prescribed centre s(t) from the data."""

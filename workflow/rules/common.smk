@@ -28,12 +28,13 @@ SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 
 
 # Rules that never become cluster jobs: the target list, the cross-trial table, the report
-# (it runs Snakemake itself) and the quick truth figure.
+# (it runs Snakemake itself) and the quick truth and cluster figures.
 localrules:
     all,
     summary,
     report,
     truth_figure,
+    cluster_figure,
 
 
 def one_of(names):
@@ -105,6 +106,20 @@ def raw_file(wildcards):
     return str(path)
 
 
+def static_file(wildcards):
+    """The trial's static calibration trial, if it has one (an input of its cleaning)."""
+    static = config["trials"][wildcards.trial].get("static")
+    if not static:
+        return []
+    path = Path(static["file"])
+    if not path.exists():
+        raise WorkflowError(
+            f"trial '{wildcards.trial}', file '{path}', field 'trials.{wildcards.trial}.static.file': "
+            "the static trial does not exist (paths are relative to the project root)"
+        )
+    return [str(path)]
+
+
 def final_targets():
     targets = []
     for t in TRIALS:
@@ -127,6 +142,8 @@ def final_targets():
         ]
         if config["trials"][t].get("truth"):
             targets += [f"results/{t}/figures/{name}.png" for name in TRUTH_FIGURES]
+        if config["trials"][t].get("static"):
+            targets.append(f"results/{t}/figures/clusters.png")
     targets.append("results/summary.tsv")
     return targets
 

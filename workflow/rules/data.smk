@@ -34,6 +34,7 @@ rule clean:
     """Window, metres, model marker names, shoulder centre; gaps found and filled; optional low-pass."""
     input:
         raw=raw_file,
+        static=static_file,
     output:
         table="results/{trial}/markers_clean.tsv",
         summary=report(
@@ -111,3 +112,34 @@ rule sta_stats:
         code=script_code("sta_stats"),
     script:
         "../scripts/sta_stats.py"
+
+
+rule cluster_figure:
+    """With a static trial: the technical clusters' rigidity and the landmarks' reconstruction."""
+    input:
+        summary="results/{trial}/cleaning.json",
+    output:
+        png=report(
+            "results/{trial}/figures/clusters.png",
+            caption="../../report/clusters.rst",
+            category="{trial}",
+            subcategory="1 Data and soft-tissue artefacts",
+            labels={"trial": "{trial}", "item": "clusters and landmarks"},
+        ),
+        svg="results/{trial}/figures/clusters.svg",
+    log:
+        "results/{trial}/logs/cluster_figure.log",
+    benchmark:
+        "results/{trial}/benchmarks/cluster_figure.tsv"
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        trial="{trial}",
+        max_residual=lambda w: trial_cleaning(w.trial)["cluster_max_residual"],
+        code=script_code("cluster_figure"),
+    script:
+        "../scripts/cluster_figure.py"

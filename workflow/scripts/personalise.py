@@ -13,8 +13,16 @@ sm = snakemake
 with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
     trial = TrialConfig.from_dict(sm.params.trial, sm.params.entry)
     # the cleaning summary's shoulder record (mode, source, a sphere fit) goes into the model
-    record = json.loads(Path(sm.input.summary).read_text()).get("shoulder")
-    model = personalise(read_clean(sm.input.clean), trial, shoulder_record=record)
+    summary = json.loads(Path(sm.input.summary).read_text())
+    clean = read_clean(sm.input.clean)
+    static_pose = (summary.get("clusters") or {}).get("static", {}).get("pose")
+    model = personalise(clean, trial, shoulder_record=summary.get("shoulder"), static_pose=static_pose)
+    if trial.personalise_from == "static":  # the static trial's geometry, placed in frame 0
+        from armocap.io.tables import marker_array, shoulder_path
+        from armocap.mechanics.ik import place_in_frame
+
+        model = place_in_frame(model, marker_array(clean)[0], shoulder_path(clean)[0])
+        log.info("geometry from the static trial's mean pose, placed in the window's first frame by IK")
     for name, length in model.info["segment_lengths_m"].items():
         log.info(
             "%s: length %.4f m, mass %.3f kg",

@@ -4,17 +4,21 @@ import json
 from pathlib import Path
 
 from armocap.files import write_tsv_atomic
-from armocap.io.tables import read_clean
+from armocap.io.tables import clean_marker_names, read_clean
 from armocap.pipeline.logs import step_log
 from armocap.plots.data import plot_shoulder_centre
 from armocap.plots.style import plot_sta_distances, save_figure
-from armocap.preprocess.sta import distance_series, distance_statistics, pairs_from_config
+from armocap.preprocess.sta import distance_series, distance_statistics, pairs_from_config, pairs_of_trial
 
 sm = snakemake
 
 with step_log(sm.log[0], f"sta_stats {sm.params.trial}") as log:
-    pairs = pairs_from_config(sm.params.pairs)
     clean = read_clean(sm.input.clean)
+    pairs, skipped = pairs_of_trial(pairs_from_config(sm.params.pairs), clean_marker_names(clean))
+    names = clean_marker_names(clean)
+    for p in skipped:
+        missing = ", ".join(m for m in (p.a, p.b) if m not in names)
+        log.info("pair %s (%s) left out: the trial's marker set has no %s", p.key, p.name, missing)
     series = distance_series(clean, pairs)
     stats = distance_statistics(series, pairs)
     for _, r in stats.iterrows():

@@ -17,15 +17,16 @@ them), so they keep the previous frame's values.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 from armocap.errors import ArmocapError
-from armocap.mechanics.dnsm import Mechanics
-from armocap.model.arm import N_DOF, N_Q
+from armocap.mechanics.dnsm import Mechanics, build_mechanics
+from armocap.model.arm import N_DOF, N_Q, ArmModel
 
-__all__ = ["IKResult", "solve_ik"]
+__all__ = ["IKResult", "place_in_frame", "solve_ik"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,7 +138,9 @@ def solve_ik(
     q_start
         Admissible starting pose of frame 0, shape (36,) (e.g. the personalised model's q0).
     weights
-        Marker weights, shape (n_markers,), >= 0; default ones.
+        Marker weights w_j, shape (n_markers,), >= 0; default the model's
+        (``mech.marker_weights``: ones for the paper's markers).  A weight of 0 leaves the marker
+        out of the fit (its residual is still reported).
     shoulder
         The shoulder centre per frame (m), shape (n, 3), for a moving shoulder
         (docs/method.md#moving-shoulder): frame i's pose has its shoulder point at
@@ -164,7 +167,7 @@ def solve_ik(
     q_prev = np.asarray(q_start, dtype=float).ravel()
     if q_prev.shape != (N_Q,):
         raise ArmocapError(f"q_start must have shape ({N_Q},), got {q_prev.shape}", field="q_start")
-    w = np.ones(n_mark) if weights is None else np.asarray(weights, dtype=float).ravel()
+    w = np.asarray(mech.marker_weights if weights is None else weights, dtype=float).ravel()
     if w.shape != (n_mark,) or np.any(w < 0) or not np.all(np.isfinite(w)):
         raise ArmocapError(f"weights must be {n_mark} finite numbers >= 0, got {w}", field="weights")
 
@@ -183,3 +186,26 @@ def solve_ik(
         res[i, present] = dist[present]
         q_prev = q_out[i]
     return IKResult(q=q_out, u=u_out, residuals=res, iterations=iters, converged=conv, cost=cost)
+
+
+def place_in_frame(model: ArmModel, markers: np.ndarray, shoulder: np.ndarray) -> ArmModel:
+    """The model (built in another pose, e.g. a static trial's) placed into one measured frame.
+
+    Every body is translated so that the shoulder point is ``shoulder`` (m, (3,)), then the
+    rotations are found by inverse kinematics on ``markers`` ((n_markers, 3), m, the model's
+    order, NaN where missing), from that pose; the model's geometry (lengths, axes, marker
+    sites) is unchanged, only its initial pose q0 and shoulder point move.
+    """
+    shift = np.asarray(shoulder, dtype=float) - np.asarray(model.shoulder_point, dtype=float)
+    moved = []
+    for body in model.bodies:
+        q0 = np.array(body.q0, dtype=float)
+        q0[:3] += shift
+        moved.append(dataclasses.replace(body, q0=q0))
+    start = dataclasses.replace(model, bodies=tuple(moved), shoulder_point=np.asarray(shoulder, dtype=float))
+    mech = build_mechanics(start, 0.01)
+    path = np.asarray(shoulder, dtype=float)[None] if mech.moving else None
+    result = solve_ik(mech, np.asarray(markers, dtype=float)[None], q_start=start.q0, shoulder=path)
+    q = result.q[0]
+    placed = tuple(dataclasses.replace(b, q0=q[12 * i : 12 * i + 12]) for i, b in enumerate(start.bodies))
+    return dataclasses.replace(start, bodies=placed)  # type: ignore[arg-type]

@@ -28,16 +28,18 @@ scaled by the subject's height over de Leva's mean male stature (1.741 m).
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from armocap.config import TrialConfig
+from armocap.config import MarkerSpec, TrialConfig
 from armocap.errors import DataError
 from armocap.model.arm import ArmModel, SegmentInertia, from_geometry
-from armocap.names import MODEL_MARKERS
+from armocap.names import BODY_NAMES, JOINT_LANDMARKS, MODEL_MARKERS
 
 DE_LEVA_SOURCE = (
     "P. de Leva (1996). Adjustments to Zatsiorsky-Seluyanov's segment inertia parameters. "
@@ -70,8 +72,6 @@ DE_LEVA_MALE: dict[str, SegmentTable] = {
     "hand": SegmentTable(0.0061, 0.0862, 0.7900, 0.628, 0.513, 0.401),
 }
 
-BODY_OF_MARKER: dict[str, int] = {"el_in": 0, "el_out": 0, "el_tip": 1, "wr_th": 1, "wr_pi": 1, "hand": 2}
-"""Which body each model marker is placed on (0 upper arm, 1 forearm, 2 hand)."""
 
 EXPECTED_LENGTH_RATIO = {"upper_arm": 0.186, "forearm": 0.146}
 """Drillis and Contini (1966): segment length / body height."""
@@ -156,6 +156,50 @@ def shoulder_motion(clean: pd.DataFrame, shoulder: np.ndarray, trial: TrialConfi
     return worst
 
 
+def _order(specs: Mapping[str, MarkerSpec]) -> list[str]:
+    """The model's marker order: the paper's for the paper's six, else the config's (as cleaning's)."""
+    return list(MODEL_MARKERS) if set(specs) == set(MODEL_MARKERS) else list(specs)
+
+
+def _static_points(
+    pose: Mapping[str, Any] | None, names: list[str], trial: TrialConfig
+) -> dict[str, np.ndarray]:
+    """The static trial's mean positions of ``names`` (m); a name the static trial lacks is an error."""
+    pose = pose or {}
+    missing = [n for n in names if pose.get(n) is None]
+    if missing:
+        raise DataError(
+            f"personalise.from static needs every model marker and the shoulder centre in the static "
+            f"trial; it lacks {', '.join(missing)} (a marker tracked only in the motion trial, or a lab-"
+            "frame shoulder centre): use personalise.from: first_frame, or record them in the static trial",
+            trial=trial.name,
+            file=str(trial.static.file) if trial.static else str(trial.file),
+            field=f"trials.{trial.name}.personalise.from",
+        )
+    return {n: np.asarray(pose[n], dtype=float) for n in names}
+
+
+def check_joint_landmarks(specs: Mapping[str, MarkerSpec], trial: TrialConfig) -> None:
+    """Each joint needs what defines it (names.JOINT_LANDMARKS); a set that cannot define one is an
+    error naming the joint and the missing markers."""
+    roles = {
+        "elbow": "its centre (the midpoint) and flexion axis from the two epicondyles",
+        "wrist": "its centre (the midpoint) and flexion axis from the two styloids",
+        "hand": "its long axis from the wrist centre to the hand marker",
+    }
+    for joint, needed in JOINT_LANDMARKS.items():
+        missing = [m for m in needed if m not in specs]
+        if missing:
+            raise DataError(
+                f"the marker set cannot define the {joint}: personalisation takes {roles[joint]} "
+                f"({', '.join(needed)}); missing: {', '.join(missing)}. Map them to labels (or to "
+                "landmarks of a static trial carried by a cluster: source static)",
+                trial=trial.name,
+                file=str(trial.file),
+                field=f"trials.{trial.name}.markers",
+            )
+
+
 def _shoulder_rule(trial: TrialConfig) -> str:
     """How the model's shoulder was found, for ``info.rules``."""
     if trial.shoulder_spec is None:
@@ -176,6 +220,7 @@ def personalise(
     *,
     frame: int = 0,
     shoulder_record: dict[str, Any] | None = None,
+    static_pose: Mapping[str, Any] | None = None,
 ) -> ArmModel:
     """Build the personalised model from one frame of the clean table (default: the first).
 
@@ -185,6 +230,11 @@ def personalise(
     (docs/method.md#moving-shoulder): the model records the mode, the source of s and the
     cleaning summary's ``shoulder`` record (``shoulder_record``: the sphere fit's radius,
     residual and frames), and the fixed shoulder's motion limit does not apply.
+
+    With ``personalise.from: static`` the geometry comes from the static trial's mean pose
+    (``static_pose``: name -> position (m) of every model marker and ``shoulder``, from the
+    cleaning summary); the model is then in that pose, and
+    :func:`armocap.mechanics.ik.place_in_frame` puts it into the motion's first frame.
 
     Raises
     ------
@@ -205,7 +255,12 @@ def personalise(
             )
         return x
 
-    p = {m: point(m) for m in (*MODEL_MARKERS, "shoulder")}
+    specs = trial.specs
+    check_joint_landmarks(specs, trial)
+    if trial.personalise_from == "static":
+        p = _static_points(static_pose, [*specs, "shoulder"], trial)
+    else:
+        p = {m: point(m) for m in (*specs, "shoulder")}
     shoulder = p["shoulder"]
     elbow = 0.5 * (p["el_in"] + p["el_out"])
     wrist = 0.5 * (p["wr_th"] + p["wr_pi"])
@@ -216,7 +271,7 @@ def personalise(
     _check_plausible(
         "forearm", l_fore, trial.height, trial, "markers.el_in, markers.el_out, markers.wr_th, markers.wr_pi"
     )
-    motion = shoulder_motion(clean, shoulder, trial)
+    motion = shoulder_motion(clean, point("shoulder"), trial)
     elbow_breadth = float(np.linalg.norm(p["el_out"] - p["el_in"]))
     wrist_breadth = float(np.linalg.norm(p["wr_th"] - p["wr_pi"]))
     l_hand = DE_LEVA_MALE["hand"].length_m * trial.height / DE_LEVA_STATURE
@@ -246,12 +301,14 @@ def personalise(
             "hand length scaled by height",
         },
     }
+    if trial.personalise_from == "static":
+        info["personalised_from"] = "static trial (mean pose), placed in the motion's first frame by IK"
     if trial.shoulder_spec is not None:  # the object form: what the shoulder is, on record
         info["shoulder"] = {"mode": trial.shoulder_mode, "centre": trial.shoulder_centre}
         info["shoulder"] |= dict(shoulder_record or {})
     source = str((shoulder_record or {}).get("source", trial.shoulder_centre))
     try:
-        return from_geometry(
+        model = from_geometry(
             shoulder=shoulder,
             elbow=elbow,
             wrist=wrist,
@@ -263,7 +320,7 @@ def personalise(
             radii=(0.5 * elbow_breadth, 0.5 * wrist_breadth),
             hand_width=wrist_breadth,
             hand_thickness=0.35 * wrist_breadth,
-            marker_positions={m: (BODY_OF_MARKER[m], p[m]) for m in MODEL_MARKERS},
+            marker_positions={m: (BODY_NAMES.index(str(specs[m].body)), p[m]) for m in _order(specs)},
             gravity=trial.gravity(),
             sources=(
                 DE_LEVA_SOURCE,
@@ -283,3 +340,8 @@ def personalise(
             file=str(trial.file),
             field=GEOMETRY_FIELDS.get(what, what or None),
         ) from error
+    weights = {m: specs[m].weight for m in model.markers}
+    if any(w != 1.0 for w in weights.values()):  # the paper's markers all weigh 1
+        sites = {m: dataclasses.replace(site, weight=weights[m]) for m, site in model.markers.items()}
+        model = dataclasses.replace(model, markers=sites)
+    return model

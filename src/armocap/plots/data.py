@@ -15,7 +15,7 @@ import pandas as pd
 
 from armocap.plots.style import apply_style
 
-__all__ = ["plot_shoulder_centre"]
+__all__ = ["plot_clusters", "plot_shoulder_centre"]
 
 
 def _points(clean: pd.DataFrame, name: str) -> np.ndarray:
@@ -78,5 +78,44 @@ def plot_shoulder_centre(
     bx.set_xlabel("time (s)")
     bx.legend(loc="best", fontsize=7)
     fig.suptitle(f"{trial}: the shoulder centre over the window", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_clusters(summary: Mapping[str, Any], trial: str, *, max_residual: float) -> plt.Figure:
+    """The technical clusters: how rigid they are, and how well they carry the landmarks.
+
+    Left: each cluster's rigid-fit RMS residual per frame of the motion window (mm), against the
+    bound ``max_residual`` (m; beyond it a frame's landmarks are a gap).  Right: each landmark's
+    reconstruction residual in the static trial (RMS and largest, mm): how far the cluster's
+    fitted pose puts it from where it was measured.  ``summary`` is ``cleaning.json``.
+    """
+    apply_style()
+    clusters = {b: c for b, c in (summary.get("clusters") or {}).items() if b != "static"}
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(9.0, 3.8), gridspec_kw={"width_ratios": [3, 2]})
+    for i, (body, c) in enumerate(clusters.items()):
+        rms = np.array([np.nan if v is None else 1000.0 * v for v in c.get("window_rms_m", [])], dtype=float)
+        ax.plot(np.arange(rms.size), rms, color=f"C{i}", lw=1.2, label=f"{body} ({', '.join(c['labels'])})")
+    ax.axhline(1000.0 * max_residual, color="C3", ls="--", lw=1.0, label="bound (a gap beyond it)")
+    ax.set_xlabel("frame of the window")
+    ax.set_ylabel("cluster fit RMS (mm)")
+    ax.set_ylim(bottom=0.0)
+    ax.set_title("rigidity in the motion trial", fontsize=9, loc="left")
+    ax.legend(loc="upper left", fontsize=6.5)
+    names, rms_l, max_l = [], [], []
+    for c in clusters.values():
+        for name, lm in c["static"]["landmarks"].items():
+            names.append(name)
+            rms_l.append(1000.0 * lm["residual_rms_m"])
+            max_l.append(1000.0 * lm["residual_max_m"])
+    y = np.arange(len(names))
+    bx.barh(y - 0.2, rms_l, height=0.4, color="C0", label="RMS")
+    bx.barh(y + 0.2, max_l, height=0.4, color="C1", label="largest")
+    bx.set_yticks(y, names, fontsize=8)
+    bx.axvline(1.0, color="0.4", ls=":", lw=1.0, label="1 mm")
+    bx.set_xlabel("reconstruction residual (mm)")
+    bx.set_title("landmarks in the static trial", fontsize=9, loc="left")
+    bx.legend(loc="lower right", fontsize=7)
+    fig.suptitle(f"{trial}: technical clusters and the landmarks they carry", fontsize=10)
     fig.tight_layout()
     return fig

@@ -19,13 +19,14 @@ are checked for marker swaps (:func:`check_marker_swaps`).
 from __future__ import annotations
 
 import difflib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from armocap.config import CleaningSettings, TrialConfig
+from armocap.config import VERTICAL_AXES, CleaningSettings, MarkerSpec, TrialConfig
 from armocap.errors import ArmocapError, DataError
 from armocap.io.common import RATE_TOLERANCE, Recording, ambiguous_label_message, match_label
 from armocap.io.readers import read_recording
@@ -71,6 +72,7 @@ class CleaningReport:
     swap_check: dict[str, dict[str, float]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     shoulder: dict[str, Any] | None = None  # the shoulder's object form: mode, centre, a sphere fit
+    clusters: dict[str, Any] | None = None  # landmarks carried by technical clusters (static trial)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -103,6 +105,7 @@ class CleaningReport:
             "notes": list(self.notes),
             # only for the object form of shoulder: the list form's summary is the paper pipeline's
             **({} if self.shoulder is None else {"shoulder": dict(self.shoulder)}),
+            **({} if self.clusters is None else {"clusters": dict(self.clusters)}),
         }
 
     def lines(self) -> list[str]:
@@ -138,12 +141,32 @@ class CleaningReport:
             out.append(f"shoulder: mode {self.shoulder['mode']}, centre {self.shoulder['source']}")
             fit = self.shoulder.get("sphere_fit")
             if fit is not None:
-                out.append(
+                line = (
                     f"sphere fit: radius {1000 * fit['radius_m']:.1f} mm, RMS residual "
                     f"{1000 * fit['rms_residual_m']:.2f} mm (max {1000 * fit['max_residual_m']:.2f} mm), "
-                    f"{fit['n_frames']} frames, spread {fit['spread_deg']:.1f} degrees, cluster fit RMS "
-                    f"at most {1000 * fit['cluster_rms_max_m']:.2f} mm, {fit['n_frames_no_pose']} frames "
-                    "without a cluster pose"
+                    f"{fit['n_frames']} frames, spread {fit['spread_deg']:.1f} degrees"
+                )
+                if "cluster_rms_max_m" in fit:
+                    line += (
+                        f", cluster fit RMS at most {1000 * fit['cluster_rms_max_m']:.2f} mm, "
+                        f"{fit['n_frames_no_pose']} frames without a cluster pose"
+                    )
+                out.append(line)
+        for body, c in (self.clusters or {}).items():
+            if body == "static":
+                continue
+            st, mo = c["static"], c["motion"]
+            out.append(
+                f"cluster {body} ({', '.join(c['labels'])}): static trial rigidity RMS at most "
+                f"{1000 * st['static_rms_max_m']:.2f} mm; motion trial fit RMS median "
+                f"{1000 * (mo.get('rms_median_m') or float('nan')):.2f} mm, max "
+                f"{1000 * (mo.get('rms_max_m') or float('nan')):.2f} mm"
+            )
+            for name, lm in st["landmarks"].items():
+                out.append(
+                    f"landmark {name}: reconstructed in the static trial with RMS "
+                    f"{1000 * lm['residual_rms_m']:.2f} mm (max {1000 * lm['residual_max_m']:.2f} mm) "
+                    f"over {lm['n_frames']} frames"
                 )
         out.append(
             f"shoulder centre spread over the window (max distance from its mean): {1000 * self.shoulder_spread_m:.2f} mm"
@@ -448,7 +471,37 @@ def _swap_error(
     )
 
 
-def _resolve_labels(rec: Recording, trial: TrialConfig) -> tuple[dict[str, str], list[str]]:
+def _label_entries(trial: TrialConfig) -> list[tuple[str, str]]:
+    """(name, label) of every label the motion file must hold: the motion-source markers, the
+    shoulder labels and the cluster labels (``cluster:<body>[i]``) of bodies with landmarks."""
+    specs = trial.specs
+    entries = [(m, sp.label) for m, sp in specs.items() if sp.source == "motion"]
+    entries += [(f"shoulder[{i}]", s) for i, s in enumerate(trial.shoulder)]
+    for body in _landmark_bodies(trial):
+        entries += [(f"cluster:{body}[{i}]", lab) for i, lab in enumerate((trial.clusters or {})[body])]
+    return entries
+
+
+def _landmark_bodies(trial: TrialConfig) -> list[str]:
+    """The bodies whose clusters carry landmarks of the static trial, in the markers' order."""
+    out: list[str] = []
+    for sp in trial.specs.values():
+        if sp.source == "static" and sp.body not in out:
+            out.append(str(sp.body))
+    return out
+
+
+def _entry_field(name: str) -> str:
+    if name.startswith("shoulder"):
+        return "shoulder"
+    if name.startswith("cluster:"):
+        return f"clusters.{name[len('cluster:') :].split('[')[0]}"
+    return f"markers.{name}"
+
+
+def _resolve_labels(
+    rec: Recording, trial: TrialConfig, entries: list[tuple[str, str]] | None = None, file: object = None
+) -> tuple[dict[str, str], list[str]]:
     """Map each model marker and shoulder label to the file's label (see ``match_label``).
 
     Returns
@@ -460,13 +513,10 @@ def _resolve_labels(rec: Recording, trial: TrialConfig) -> tuple[dict[str, str],
     """
     resolved: dict[str, str] = {}
     by_prefix: dict[str, list[str]] = {}
-    entries = [
-        *((m, trial.markers[m]) for m in MODEL_MARKERS),
-        *((f"shoulder[{i}]", s) for i, s in enumerate(trial.shoulder)),
-    ]
+    entries = _label_entries(trial) if entries is None else entries
     for name, label in entries:
-        field_name = "shoulder" if name.startswith("shoulder") else f"markers.{name}"
-        context = {"trial": trial.name, "file": trial.file, "field": field_name}
+        field_name = _entry_field(name)
+        context = {"trial": trial.name, "file": trial.file if file is None else file, "field": field_name}
         matches = match_label(label, rec.labels)
         if not matches:
             raise DataError(
@@ -479,7 +529,10 @@ def _resolve_labels(rec: Recording, trial: TrialConfig) -> tuple[dict[str, str],
         if matches[0] != label:
             by_prefix.setdefault(matches[0][: -len(label)], []).append(label)
         for other, taken in resolved.items():
-            if taken == matches[0] and not (other.startswith("shoulder") and name.startswith("shoulder")):
+            shared = (other.startswith("shoulder") and name.startswith("shoulder")) or any(
+                n.startswith("cluster:") for n in (other, name)
+            )  # a cluster's marker may also be tracked as a model marker (a technical marker)
+            if taken == matches[0] and not shared:
                 raise DataError(
                     f"label '{label}' names the file's '{taken}', which is already "
                     f"{other}; every model marker needs its own label",
@@ -525,6 +578,174 @@ def _window_times(
     if correction > TIME_REGULAR_TOLERANCE:
         return regular, correction
     return t, 0.0
+
+
+def marker_order(specs: Mapping[str, MarkerSpec]) -> list[str]:
+    """The clean table's marker order: the paper's when the set is the paper's six, else the config's."""
+    if set(specs) == set(MODEL_MARKERS):
+        return list(MODEL_MARKERS)
+    return list(specs)
+
+
+def segment_pairs(specs: Mapping[str, MarkerSpec], names: list[str]) -> list[tuple[str, str, str]]:
+    """Every pair of the markers ``names`` on one body, in order, for the swap check (for the
+    paper's six: :data:`SEGMENT_PAIRS`).  Landmarks carried by a cluster are rigid by construction
+    and are left out."""
+    out = []
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            if specs[a].body == specs[b].body:
+                out.append((a, b, str(specs[a].body).replace("_", " ")))
+    return out
+
+
+def _carried_landmarks(
+    raw: dict[str, np.ndarray],
+    resolved: dict[str, str],
+    trial: TrialConfig,
+    settings: CleaningSettings,
+    first_w: int,
+    last_w: int,
+) -> tuple[dict[str, np.ndarray], dict[str, Any], dict[str, str]]:
+    """The landmarks of the static trial in every motion frame, carried by their clusters.
+
+    Per body with landmarks (CAST; :mod:`armocap.preprocess.clusters`): the cluster's reference
+    shape and the landmarks' positions in its frame from the static trial's window; in every
+    motion frame the cluster's rigid fit carries them, missing (a gap, filled or refused as any
+    gap) where fewer than three cluster markers are present or the fit's RMS residual exceeds
+    ``cleaning.cluster_max_residual``.  Returns the raw landmark series (n_frames, 3) by name,
+    the cleaning summary's ``clusters`` record and the labels for messages.
+    """
+    from armocap.preprocess.clusters import calibrate, carry, check_consistency
+
+    static = trial.static
+    assert static is not None and trial.clusters is not None
+    srec = read_recording(static.file, static.format, trial=trial.name)
+    ctx = {"trial": trial.name, "file": static.file}
+    specs = trial.specs
+    bodies = _landmark_bodies(trial)
+    entries = [(m, specs[m].label) for m in specs if specs[m].source == "static"]
+    for body in bodies:
+        entries += [(f"cluster:{body}[{i}]", lab) for i, lab in enumerate(trial.clusters[body])]
+    s_resolved, _ = _resolve_labels(srec, trial, entries, file=static.file)
+    try:
+        s_first, s_last = window_frames(srec.times(), static.window, srec.rate)
+    except ArmocapError as exc:
+        raise exc.with_context(trial=trial.name, file=static.file, field="static.window") from exc
+    names = list(s_resolved)
+    spos = srec.positions([s_resolved[n] for n in names])[s_first : s_last + 1]
+    sraw = {n: spos[:, j, :] for j, n in enumerate(names)}
+    pose: dict[str, list[float] | None] = {}
+    for m, sp in specs.items():  # every model marker's mean position in the static trial
+        if sp.source == "static":
+            pose[m] = _mean_point(sraw[m])
+        else:
+            found = match_label(sp.label, srec.labels)
+            pose[m] = (
+                _mean_point(srec.positions([found[0]])[s_first : s_last + 1, 0]) if len(found) == 1 else None
+            )
+    out: dict[str, np.ndarray] = {}
+    labels: dict[str, str] = {}
+    record: dict[str, Any] = {
+        "static": {"file": str(static.file), "window_s": list(static.window), "frames": [s_first, s_last],
+                   "source_units": srec.source_units, "pose": pose},
+    }  # fmt: skip
+    _check_static_vertical(srec, sraw, s_first, s_last, trial)
+    for body in bodies:
+        cl = trial.clusters[body]
+        keys = [f"cluster:{body}[{i}]" for i in range(len(cl))]
+        marks = [m for m in specs if specs[m].source == "static" and specs[m].body == body]
+        field = f"clusters.{body}"
+        cal = calibrate(
+            np.stack([sraw[k] for k in keys], axis=1),
+            {m: sraw[m] for m in marks},
+            cluster_labels=tuple(s_resolved[k] for k in keys),
+            context={**ctx, "field": field},
+        )
+        motion_cluster = np.stack([raw[k] for k in keys], axis=1)
+        check_consistency(
+            cal, motion_cluster, context={"trial": trial.name, "file": trial.file, "field": field}
+        )
+        carried = carry(cal, motion_cluster, max_residual=settings.cluster_max_residual)
+        for m in marks:
+            out[m] = np.array(carried.positions[m], dtype=float)
+            labels[m] = f"{specs[m].label} (static trial), carried by {', '.join(resolved[k] for k in keys)}"
+        window = carried.rms[first_w : last_w + 1]
+        record[body] = {
+            "labels": [resolved[k] for k in keys],
+            "landmarks": marks,
+            "static": cal.to_dict(),
+            "motion": carried.to_dict(),
+            "window_rms_max_m": float(np.nanmax(window)) if np.isfinite(window).any() else None,
+            "window_rms_m": [float(v) if np.isfinite(v) else None for v in window],
+        }
+    return out, record, labels
+
+
+def _mean_point(x: np.ndarray) -> list[float] | None:
+    """The mean (m) of the finite rows of x (n, 3), None if there are none."""
+    ok = np.isfinite(x).all(axis=1)
+    return [float(v) for v in x[ok].mean(axis=0)] if ok.any() else None
+
+
+def static_shoulder(srec: Recording, trial: TrialConfig, record: Mapping[str, Any]) -> list[float] | None:
+    """The shoulder centre's mean position in the static trial's window (m), as in the motion trial:
+    the labels' centroid, or the sphere-fit centre carried by the cluster's static pose; None where
+    the static trial lacks the labels or the centre is a lab point (a pivot of the motion trial)."""
+    from armocap.preprocess.shoulder import rigid_fit
+
+    assert trial.static is not None
+    first, last = window_frames(srec.times(), trial.static.window, srec.rate)
+    found = [match_label(label, srec.labels) for label in trial.shoulder]
+    if any(len(f) != 1 for f in found):
+        return None
+    x = srec.positions([f[0] for f in found])[first : last + 1]
+    fit = (record or {}).get("sphere_fit")
+    if fit is None:
+        return _mean_point(np.nanmean(x, axis=1))
+    if "reference_m" not in fit:
+        return None
+    ref = np.asarray(fit["reference_m"], dtype=float)
+    local = np.asarray(fit["centre_local_m"], dtype=float)
+    points = []
+    for frame in x:
+        ok = np.isfinite(frame).all(axis=1)
+        if ok.sum() >= 3:
+            rot, origin, _ = rigid_fit(ref[ok], frame[ok], np.ones(int(ok.sum())))
+            points.append(rot @ local + origin)
+    return _mean_point(np.array(points)) if points else None
+
+
+def _check_static_vertical(
+    srec: Recording, sraw: dict[str, np.ndarray], first: int, last: int, trial: TrialConfig
+) -> None:
+    """In the static trial the shoulder labels must lie above the elbow along the trial's up axis.
+
+    A static trial exported with another up axis than the motion trial (Y up against Z up) keeps
+    every distance, so only the posture can tell: a seated or standing subject's shoulder is above
+    the elbow.  Checked where the static trial holds the shoulder labels and an elbow landmark.
+    """
+    elbow = [sraw[m] for m in ("el_in", "el_out") if m in sraw]
+    shoulder = []
+    for label in trial.shoulder:
+        found = match_label(label, srec.labels)
+        if len(found) == 1:
+            shoulder.append(srec.positions([found[0]])[first : last + 1, 0, :])
+    if not elbow or not shoulder:
+        return
+    axis = VERTICAL_AXES[trial.vertical]
+    sign = 1.0 if trial.vertical.startswith("+") else -1.0
+    up_shoulder = sign * float(np.nanmean(np.concatenate(shoulder)[:, axis]))
+    up_elbow = sign * float(np.nanmean(np.concatenate(elbow)[:, axis]))
+    if not up_shoulder > up_elbow:
+        raise DataError(
+            f"in the static trial the shoulder labels lie {1000 * (up_elbow - up_shoulder):.0f} mm below "
+            f"the elbow along the trial's up axis {trial.vertical}: the static trial is probably exported "
+            "with another lab axis than the motion trial (e.g. Y up against Z up); export both alike",
+            trial=trial.name,
+            file=trial.static.file if trial.static else None,
+            field="static.file",
+        )
 
 
 def _clean_series(
@@ -633,13 +854,34 @@ def _functional_shoulder(
     no pose, is then cleaned like a marker: a gap longer than ``max_gap`` within the window is an
     error naming the cluster's labels, a shorter one is filled, and the low-pass applies.
     """
-    from armocap.preprocess.shoulder import functional_centre
+    from armocap.preprocess.shoulder import functional_centre, lab_centre
 
     spec = trial.shoulder_spec
     assert spec is not None
-    cluster = np.stack([raw[f"shoulder[{i}]"] for i in range(len(labels))], axis=1)
     elbow = 0.5 * (raw["el_in"] + raw["el_out"])
     context = {"trial": trial.name, "file": trial.file, "field": f"trials.{trial.name}.shoulder"}
+    if spec.frame == "lab":  # a fixed pivot: the same point in every frame
+        point, fit, n_used = lab_centre(
+            elbow,
+            offset=spec.offset,
+            max_residual=spec.max_residual,
+            min_spread_deg=spec.min_spread_deg,
+            context=context,
+        )
+        record = {
+            "frame": "lab",
+            "centre_lab_m": [float(v) for v in point],
+            "offset_m": [float(v) for v in spec.offset],
+            "radius_m": float(fit.radius),
+            "rms_residual_m": float(fit.rms_residual),
+            "max_residual_m": float(fit.max_residual),
+            "n_frames": n_used,
+            "spread_deg": float(fit.spread_deg),
+            "centre_sd_m": float(fit.centre_sd_m) if np.isfinite(fit.centre_sd_m) else None,
+        }
+        source = "sphere fit of the elbow centre in the lab (a fixed pivot)"
+        return np.tile(point, (len(times), 1)), {"source": source, "sphere_fit": record}
+    cluster = np.stack([raw[f"shoulder[{i}]"] for i in range(len(labels))], axis=1)
     centre = functional_centre(
         cluster,
         elbow,
@@ -701,16 +943,26 @@ def clean_recording(
         )
     series: dict[str, np.ndarray] = {}
     filled: dict[str, np.ndarray] = {}
-    names = [*MODEL_MARKERS, *[f"shoulder[{i}]" for i in range(len(trial.shoulder))]]
+    specs = trial.specs
+    order = marker_order(specs)
+    motion = [m for m in order if specs[m].source == "motion"]
+    names = [n for n, _ in _label_entries(trial)]
     labels = [resolved[name] for name in names]
     positions = rec.positions(labels)
     raw = {name: positions[:, j, :] for j, name in enumerate(names)}
+    carried_labels: dict[str, str] = {}
+    if len(motion) < len(order):  # landmarks of the static trial, carried by their clusters
+        landmarks, report.clusters, carried_labels = _carried_landmarks(
+            raw, resolved, trial, settings, first_w, last_w
+        )
+        raw.update(landmarks)
     # a sphere fit's labels are one rigid cluster: its pose, not each label, is what must be present
     sphere = trial.shoulder_centre == "sphere_fit"
-    for name, label in zip(names, labels):
+    for name in [*order, *[f"shoulder[{i}]" for i in range(len(trial.shoulder))]]:
         if sphere and name.startswith("shoulder"):
             continue
-        field_name = f"markers.{name}" if name in MODEL_MARKERS else "shoulder"
+        label = carried_labels.get(name, resolved.get(name, ""))
+        field_name = f"markers.{name}" if name in specs else "shoulder"
         series[name], filled[name] = _clean_series(
             raw[name], name, label, field_name, times, first_w, last_w, rec.rate, trial, settings, report
         )
@@ -721,7 +973,7 @@ def clean_recording(
         for j in range(i + 1, len(trial.shoulder))
     ]
     events, report.swap_check = check_marker_swaps(
-        raw, resolved, [*SEGMENT_PAIRS, *shoulder_pairs], first_w, last_w, settings
+        raw, resolved, [*segment_pairs(specs, motion), *shoulder_pairs], first_w, last_w, settings
     )
     if events:
         raise _swap_error(events, raw, resolved, times, settings, trial)
@@ -744,18 +996,21 @@ def clean_recording(
             "labels": shoulder_labels,
         }
         report.shoulder |= record
+    if report.clusters is not None and trial.static is not None:
+        srec = read_recording(trial.static.file, trial.static.format, trial=trial.name)
+        report.clusters["static"]["pose"]["shoulder"] = static_shoulder(srec, trial, record)
     report.shoulder_spread_m = float(
         np.linalg.norm(shoulder_centre - shoulder_centre.mean(axis=0), axis=1).max()
     )
     offset = np.asarray(trial.hand_offset, dtype=float)
     cols: dict[str, np.ndarray] = {"t": window_t}
-    for name in MODEL_MARKERS:
+    for name in order:
         x = series[name][sl] - (offset if name == "hand" else 0.0)
         for i, ax in enumerate("xyz"):
             cols[f"{name}_{ax}"] = x[:, i]
     for i, ax in enumerate("xyz"):
         cols[f"shoulder_{ax}"] = shoulder_centre[:, i]
-    for name in MODEL_MARKERS:
+    for name in order:
         cols[f"{name}_filled"] = filled[name][sl]
     return pd.DataFrame(cols), report
 

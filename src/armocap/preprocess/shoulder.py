@@ -207,6 +207,7 @@ class FunctionalCentre:
             "centre_sd_m": _json_float(self.fit.centre_sd_m),
             "cluster_rms_max_m": _json_float(float(np.max(rms)) if rms.size else float("nan")),
             "n_frames_no_pose": int(np.count_nonzero(~self.poses.valid)),
+            "reference_m": [[float(v) for v in row] for row in self.poses.reference],
         }
 
 
@@ -545,6 +546,55 @@ def fit_sphere(points: ArrayLike) -> SphereFit:
 # functional centre
 
 
+def _checked_fit(
+    points: np.ndarray, frame: str, max_residual: float, min_spread_deg: float, ctx: Mapping[str, Any]
+) -> SphereFit:
+    """The sphere fit of the elbow centre ``points`` (n, 3) in ``frame``, refused when ill-posed."""
+    fit = fit_sphere(points)
+    if not fit.spread_deg >= min_spread_deg:
+        raise DataError(
+            f"the elbow moves too little about the shoulder in {frame} (spread "
+            f"{fit.spread_deg:.1f} deg in its narrower direction, need {min_spread_deg:g}): the centre is "
+            "not determined; record a trial with shoulder motion in two directions, use "
+            "shoulder.centre: centroid, or lower shoulder.min_spread_deg",
+            **ctx,
+        )
+    if not fit.rms_residual <= max_residual:
+        raise DataError(
+            f"the elbow centre does not stay at a fixed distance from a point of {frame}: sphere-fit "
+            f"RMS residual {fit.rms_residual * 1000:.1f} mm (max {fit.max_residual * 1000:.1f} mm, radius "
+            f"{fit.radius:.3f} m) exceeds {max_residual * 1000:g} mm; check the cluster and elbow labels "
+            "for swaps and soft-tissue motion, or raise shoulder.max_residual, or use shoulder.centre: "
+            "centroid",
+            **ctx,
+        )
+    return fit
+
+
+def lab_centre(
+    elbow: ArrayLike,
+    *,
+    offset: ArrayLike = (0.0, 0.0, 0.0),
+    max_residual: float,
+    min_spread_deg: float,
+    context: Mapping[str, Any] | None = None,
+) -> tuple[NDArray[np.float64], SphereFit, int]:
+    """The point fixed in the lab about which the elbow centre (n, 3; m, NaN where missing) moves.
+
+    The effective pivot of an arm on a still trunk: the least-squares sphere fit of the elbow
+    centre over the recording in the lab frame, refused as :func:`functional_centre` refuses an
+    ill-posed fit.  Returns the centre plus ``offset`` (3,), the fit and the frames used.
+    """
+    ctx = dict(context or {})
+    e = np.asarray(elbow, dtype=float)
+    use = np.isfinite(e).all(axis=1)
+    n_used = int(np.count_nonzero(use))
+    if n_used < MIN_FRAMES:
+        raise DataError(f"only {n_used} frames have an elbow centre, need at least {MIN_FRAMES}", **ctx)
+    fit = _checked_fit(e[use], "the lab", max_residual, min_spread_deg, ctx)
+    return _frozen(fit.centre + np.asarray(offset, dtype=float)), fit, n_used
+
+
 def functional_centre(
     cluster: ArrayLike,
     elbow: ArrayLike,
@@ -615,25 +665,7 @@ def functional_centre(
             "or use shoulder.centre: centroid",
             **ctx,
         )
-    local_elbow = poses.to_local(e)[use]
-    fit = fit_sphere(local_elbow)
-    if not fit.spread_deg >= min_spread_deg:
-        raise DataError(
-            f"the elbow moves too little about the shoulder in the cluster's frame (spread "
-            f"{fit.spread_deg:.1f} deg in its narrower direction, need {min_spread_deg:g}): the centre is "
-            "not determined; record a trial with shoulder motion in two directions, use "
-            "shoulder.centre: centroid, or lower shoulder.min_spread_deg",
-            **ctx,
-        )
-    if not fit.rms_residual <= max_residual:
-        raise DataError(
-            f"the elbow centre does not stay at a fixed distance from a point of the shoulder cluster's "
-            f"frame: sphere-fit RMS residual {fit.rms_residual * 1000:.1f} mm (max "
-            f"{fit.max_residual * 1000:.1f} mm, radius {fit.radius:.3f} m) exceeds {max_residual * 1000:g} mm; "
-            "check the cluster and elbow labels for swaps and soft-tissue motion, or raise "
-            "shoulder.max_residual, or use shoulder.centre: centroid",
-            **ctx,
-        )
+    fit = _checked_fit(poses.to_local(e)[use], "the cluster's frame", max_residual, min_spread_deg, ctx)
     local = fit.centre + off
     return FunctionalCentre(
         path=_frozen(poses.to_lab(local)),

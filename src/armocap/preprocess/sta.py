@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from armocap.errors import ConfigError
-from armocap.names import MODEL_MARKERS, PAPER_TABLE1
+from armocap.names import PAPER_TABLE1
 
 
 @dataclass(frozen=True)
@@ -37,13 +37,19 @@ def pairs_from_config(pairs: Sequence[Mapping[str, Any]]) -> list[MarkerPair]:
     out = []
     for i, p in enumerate(pairs):
         a, b = str(p["a"]), str(p["b"])
-        for m in (a, b):
-            if m not in MODEL_MARKERS:
-                raise ConfigError(f"unknown model marker '{m}'", field=f"sta.pairs[{i}]")
         if a == b:
             raise ConfigError(f"a pair needs two different markers, got '{a}' twice", field=f"sta.pairs[{i}]")
         out.append(MarkerPair(a=a, b=b, name=str(p.get("name") or f"{a}/{b}")))
     return out
+
+
+def pairs_of_trial(
+    pairs: Sequence[MarkerPair], markers: Sequence[str]
+) -> tuple[list[MarkerPair], list[MarkerPair]]:
+    """The pairs both of whose markers the trial has, and those left out (a marker set without
+    ``el_tip`` has no elbow-tip pairs)."""
+    kept = [p for p in pairs if p.a in markers and p.b in markers]
+    return kept, [p for p in pairs if p not in kept]
 
 
 def distance_series(clean: pd.DataFrame, pairs: Sequence[MarkerPair]) -> pd.DataFrame:
