@@ -16,16 +16,15 @@ the trial).
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from workflow_util import ROOT, scratch_project, snakemake
+from workflow_util import REALDATA, ROOT, real_recordings, scratch_project, snakemake
 
-RECORDING = ROOT.parent / "shared" / "realdata" / "kineticstoolkit" / "kinematics_racing_full.c3d"
+RECORDING = REALDATA / "kineticstoolkit" / "kinematics_racing_full.c3d"
 EXAMPLE = ROOT / "config" / "examples" / "kineticstoolkit_racing.yaml"
 TRIAL = "racing_push"
 LOW_RATE = 7
@@ -33,17 +32,10 @@ LOW_RATE = 7
 pytestmark = pytest.mark.slow
 
 
-def _recording() -> Path:
-    if not RECORDING.is_file():
-        if os.environ.get("CI"):
-            pytest.fail(f"the real recording {RECORDING} is missing (CI must have ../shared/realdata)")
-        pytest.skip(f"the real recording {RECORDING} is not here")
-    return RECORDING
-
-
 @pytest.fixture(scope="module")
 def racing_run(tmp_path_factory) -> Path:
-    recording = _recording()
+    real_recordings(RECORDING)
+    recording = RECORDING
     project = scratch_project(tmp_path_factory.mktemp("racing"))
     config = yaml.safe_load(EXAMPLE.read_text())
     config["trials"][TRIAL]["file"] = str(recording)

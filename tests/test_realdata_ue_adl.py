@@ -20,34 +20,25 @@ figures.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from workflow_util import ROOT, scratch_project, snakemake
+from workflow_util import REALDATA, ROOT, real_recordings, scratch_project, snakemake
 
-DATA = ROOT.parent / "shared" / "realdata" / "ue_adldatabase"
+DATA = REALDATA / "ue_adldatabase"
 TRIALS = {"ue_adl_drinking": "ADL001DR1.csv", "ue_adl_reach": "ADL001FR1.csv"}
 LOW_RATE = 5
 
 pytestmark = pytest.mark.slow
 
 
-def _data() -> Path:
-    for name in (*TRIALS.values(), "ADL001_static.csv"):
-        if not (DATA / name).is_file():
-            if os.environ.get("CI"):
-                pytest.fail(f"the real recording {DATA / name} is missing (CI must have ../shared/realdata)")
-            pytest.skip(f"the real recording {DATA / name} is not here")
-    return DATA
-
-
 @pytest.fixture(scope="module")
 def ue_run(tmp_path_factory) -> Path:
-    data = _data()
+    real_recordings(*(DATA / name for name in (*TRIALS.values(), "ADL001_static.csv")))
+    data = DATA
     project = scratch_project(tmp_path_factory.mktemp("ue_adl"))
     files = []
     for trial, recording in TRIALS.items():

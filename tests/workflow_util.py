@@ -11,6 +11,8 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+REALDATA = ROOT.parent / "shared" / "realdata"
+"""Public recordings beside the checkout (CI has them there); never copied into the repository."""
 PROJECT_ITEMS = ("Snakefile", "workflow", "config", "report", "profiles", "data")
 
 
@@ -56,3 +58,15 @@ def result_files(project: Path) -> list[Path]:
     """Every file under results/ (logs and benchmarks included)."""
     base = project / "results"
     return sorted(p for p in base.rglob("*") if p.is_file()) if base.exists() else []
+
+
+def real_recordings(*paths: Path) -> None:
+    """Every one of ``paths`` must exist: where ``CI`` is set a missing one fails the test,
+    elsewhere it skips."""
+    import pytest
+
+    for path in paths:
+        if not path.is_file():
+            if os.environ.get("CI"):
+                pytest.fail(f"the real recording {path} is missing (CI must have ../shared/realdata)")
+            pytest.skip(f"the real recording {path} is not here")
