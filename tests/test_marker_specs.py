@@ -229,3 +229,30 @@ def test_personalisation_from_the_static_trial(files) -> None:
     with pytest.raises(DataError) as err:
         personalise(clean, trial, static_pose={**pose, "shoulder": None})
     assert "shoulder" in str(err.value) and err.value.field == "trials.c.personalise.from"
+
+
+def test_a_static_trial_for_the_geometry_alone_and_the_hand_offset(files) -> None:
+    """personalise.from static with every marker tracked in the motion trial (no landmarks, no
+    clusters): the static pose is the static trial's mean of each label, the hand less its offset
+    as in the clean table."""
+    entry = trial_entry(
+        files, file=str(files["full"]), personalise={"from": "static"}, hand_offset=[0.0, 0.03, 0.0]
+    )
+    entry["markers"] = {m: label for m, label in LANDMARKS.items()} | {"hand": "Hand1"}
+    del entry["clusters"]
+    trial, settings = configure(entry)
+    clean, report = clean_trial(trial, settings)
+    pose = report.to_dict()["clusters"]["static"]["pose"]
+    static = read_recording(files["static"], None, trial="t")
+    hand = np.nanmean(static.positions(["Hand1"])[:, 0, :], axis=0)
+    np.testing.assert_allclose(pose["hand"], hand - [0.0, 0.03, 0.0], atol=1e-12)
+    assert all(pose[m] is not None for m in (*LANDMARKS, "hand", "shoulder"))
+    assert personalise(clean, trial, static_pose=pose).info["personalised_from"].startswith("static")
+
+
+def test_a_marker_may_not_take_a_reserved_name(files) -> None:
+    entry = trial_entry(files)
+    entry["markers"]["shoulder"] = {"label": "Shoulder1", "body": "upper_arm"}
+    with pytest.raises(ConfigError) as err:
+        configure(entry)
+    assert err.value.field == "trials.c.markers.shoulder" and "taken" in str(err.value)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 import pytest
@@ -301,3 +302,29 @@ def test_model_json_round_trips_the_moving_mode(tmp_path) -> None:
     model.to_json(tmp_path / "m.json")
     back = ArmModel.from_json(tmp_path / "m.json")
     assert back.shoulder_mode == "moving" and back.shoulder_source == "test"
+
+
+def test_epsilon_is_read_from_its_own_parameter_on_a_moving_shoulder() -> None:
+    """A moving shoulder's path and p_0 follow 1/epsilon in p: every reader of 1/epsilon (eq. 5,
+    sqpmethod's multiplier floor) must take it from Layout.inv_eps_index, not the last entry."""
+    from armocap.ocp.problem import build_problem
+    from armocap.ocp.solver import sqp_hessian
+
+    mech = build_mechanics(moving(make_arm_model()))
+    n = 4
+    problem = build_problem(mech, n, "min_torque", lift_residual_sum=True)
+    lay = problem.layout
+    mbar, w = np.zeros((n + 1, 6, 3)), np.ones((n + 1, 6))
+    path = np.tile(mech.shoulder_point, (n + 1, 1))
+    p = lay.pack_p(mech.model.q0, mbar, w, 0.5, path, np.zeros(36))
+    assert p[lay.inv_eps_index] == 2.0 and lay.n_p - 1 != lay.inv_eps_index
+    # the floored Hessian: chain multipliers of 0 floored at -floor / epsilon = -2 (floor 1)
+    x = np.zeros(lay.n_x)
+    lam = np.zeros(lay.n_g("min_torque"))
+    floored = np.triu(np.asarray(ca.densify(sqp_hessian(problem, 1.0, 0.0)(x, p, 0.0, lam))))
+    exact = np.asarray(ca.densify(problem.hess_lag(x, p, 0.0, lam)))  # the upper triangle
+    assert np.abs(floored - exact).max() > 0.1  # the floor acts (with 1/epsilon = 0 it would not)
+    assert (
+        np.abs(np.triu(np.asarray(ca.densify(sqp_hessian(problem, 0.0, 0.0)(x, p, 0.0, lam)))) - exact).max()
+        < 1e-12
+    )

@@ -203,6 +203,14 @@ def validate_config(
         for marker, entry in trial["markers"].items():
             spec = MarkerSpec.of(marker, entry)
             where = f"trials.{name}.markers.{marker}"
+            if marker in RESERVED_NAMES:
+                raise ConfigError(
+                    f"'{marker}' cannot name a model marker: the clean table's columns "
+                    f"{', '.join(RESERVED_NAMES)} are taken (the clock and the shoulder centre)",
+                    trial=name,
+                    file=file,
+                    field=where,
+                )
             if spec.body is None:
                 raise ConfigError(
                     f"model marker '{marker}' is not one of the paper's six ({', '.join(PAPER_MARKER_BODIES)}), "
@@ -311,6 +319,10 @@ class CleaningSettings:
     def default(cls, **changes: Any) -> CleaningSettings:
         """The schema's defaults, with ``changes`` (for tests, benchmarks and notebooks)."""
         return replace(cls.from_dict(schema_defaults("cleaning")), **changes)
+
+
+RESERVED_NAMES: tuple[str, ...] = ("t", "shoulder")
+"""Names no model marker may have: the clean table's ``t`` and ``shoulder_x..z`` columns."""
 
 
 @dataclass(frozen=True)

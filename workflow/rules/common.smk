@@ -106,6 +106,12 @@ def raw_file(wildcards):
     return str(path)
 
 
+def has_landmarks(trial):
+    """Whether the trial carries landmarks of a static trial by clusters (its clusters figure)."""
+    markers = config["trials"][trial]["markers"].values()
+    return any(isinstance(m, dict) and m.get("source") == "static" for m in markers)
+
+
 def static_file(wildcards):
     """The trial's static calibration trial, if it has one (an input of its cleaning)."""
     static = config["trials"][wildcards.trial].get("static")
@@ -142,7 +148,7 @@ def final_targets():
         ]
         if config["trials"][t].get("truth"):
             targets += [f"results/{t}/figures/{name}.png" for name in TRUTH_FIGURES]
-        if config["trials"][t].get("static"):
+        if has_landmarks(t):
             targets.append(f"results/{t}/figures/clusters.png")
     targets.append("results/summary.tsv")
     return targets

@@ -21,7 +21,9 @@ with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
         from armocap.io.tables import marker_array, shoulder_path
         from armocap.mechanics.ik import place_in_frame
 
-        model = place_in_frame(model, marker_array(clean)[0], shoulder_path(clean)[0])
+        model = place_in_frame(
+            model, marker_array(clean, names=model.marker_names)[0], shoulder_path(clean)[0]
+        )
         log.info("geometry from the static trial's mean pose, placed in the window's first frame by IK")
     for name, length in model.info["segment_lengths_m"].items():
         log.info(

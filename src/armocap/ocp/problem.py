@@ -15,7 +15,7 @@ everything that varies between those solves enters as a parameter or a bound:
 Decision variables, lifted (docs/method.md#optimal-control-problems): ``x = [u_1..u_N (7 N), tau_0..tau_{N-1} (7 N),
 q_1..q_N (36 N)]``.  Constraints, in this order:
 
-1. the reparametrisation ``q_{k+1} - F_d(u_{k+1}, q_k; s_{k+1}) = 0`` for k = 0..N-1 (36 N);
+1. the reparametrisation ``q_{k+1} - F_d(u_{k+1}, q_k; s_k, s_{k+1}) = 0`` for k = 0..N-1 (36 N);
 2. the at-rest start (eq. 3) ``P^T(q_0)[p_0 + D1 L_d(q_0, q_1) + h/2 B^T(q_0) tau_0] / h = 0``
    (7; p_0 = 0 on a fixed shoulder) and
    the reduced forced discrete Euler-Lagrange equations (eq. 2) divided by h (so in N m, the
@@ -69,9 +69,14 @@ class Layout:
         return base + (3 * (self.n + 1) + N_Q if self.moving else 0)
 
     @property
+    def inv_eps_index(self) -> int:
+        """Index of 1/epsilon in p (after q_0, the markers and their weights)."""
+        return N_Q + (3 * self.n_markers + self.n_markers) * (self.n + 1)
+
+    @property
     def shoulder_offset(self) -> int:
         """Index of s_0 in p (a moving shoulder's parameters follow 1/epsilon)."""
-        return N_Q + (3 * self.n_markers + self.n_markers) * (self.n + 1) + 1
+        return self.inv_eps_index + 1
 
     def u_index(self) -> np.ndarray:
         """(N, 7) indices of u_1..u_N in x."""
@@ -282,7 +287,7 @@ def build_problem(
     mbar = ca.reshape(p[off : off + 3 * m * (n + 1)], 3 * m, n + 1)
     off += 3 * m * (n + 1)
     w = ca.reshape(p[off : off + m * (n + 1)], m, n + 1)
-    inv_eps = p[off + m * (n + 1)]
+    inv_eps = p[lay.inv_eps_index]
     if mech.moving:  # the shoulder path s_0..s_N and p_0 are parameters
         off = lay.shoulder_offset
         s_path = ca.reshape(p[off : off + 3 * (n + 1)], 3, n + 1)

@@ -232,7 +232,7 @@ def sqp_hessian(problem: Problem, multiplier_floor: float, shift: float) -> ca.F
     lay = problem.layout
     lam = lam_g
     if problem.objective in GRID_OBJECTIVES and multiplier_floor > 0:
-        inv_eps = p[lay.n_p - 1]
+        inv_eps = p[lay.inv_eps_index]  # not the last parameter on a moving shoulder
         n_g = lam_g.numel()
         if lay.n_sigma:
             rows = lay.chain_rows()

@@ -635,20 +635,11 @@ def _carried_landmarks(
     names = list(s_resolved)
     spos = srec.positions([s_resolved[n] for n in names])[s_first : s_last + 1]
     sraw = {n: spos[:, j, :] for j, n in enumerate(names)}
-    pose: dict[str, list[float] | None] = {}
-    for m, sp in specs.items():  # every model marker's mean position in the static trial
-        if sp.source == "static":
-            pose[m] = _mean_point(sraw[m])
-        else:
-            found = match_label(sp.label, srec.labels)
-            pose[m] = (
-                _mean_point(srec.positions([found[0]])[s_first : s_last + 1, 0]) if len(found) == 1 else None
-            )
     out: dict[str, np.ndarray] = {}
     labels: dict[str, str] = {}
     record: dict[str, Any] = {
         "static": {"file": str(static.file), "window_s": list(static.window), "frames": [s_first, s_last],
-                   "source_units": srec.source_units, "pose": pose},
+                   "source_units": srec.source_units},
     }  # fmt: skip
     _check_static_vertical(srec, sraw, s_first, s_last, trial)
     for body in bodies:
@@ -686,6 +677,28 @@ def _mean_point(x: np.ndarray) -> list[float] | None:
     """The mean (m) of the finite rows of x (n, 3), None if there are none."""
     ok = np.isfinite(x).all(axis=1)
     return [float(v) for v in x[ok].mean(axis=0)] if ok.any() else None
+
+
+def static_pose(trial: TrialConfig, record: Mapping[str, Any]) -> dict[str, list[float] | None]:
+    """Every model marker's and the shoulder centre's mean position (m) in the static trial's
+    window, as the clean table has them (the hand less ``hand_offset``); None where the static
+    trial lacks a label."""
+    assert trial.static is not None
+    srec = read_recording(trial.static.file, trial.static.format, trial=trial.name)
+    try:
+        first, last = window_frames(srec.times(), trial.static.window, srec.rate)
+    except ArmocapError as exc:
+        raise exc.with_context(trial=trial.name, file=trial.static.file, field="static.window") from exc
+    offset = np.asarray(trial.hand_offset, dtype=float)
+    pose: dict[str, list[float] | None] = {}
+    for m, sp in trial.specs.items():
+        found = match_label(sp.label, srec.labels)
+        mean = _mean_point(srec.positions([found[0]])[first : last + 1, 0]) if len(found) == 1 else None
+        pose[m] = (
+            None if mean is None else [float(v) for v in np.asarray(mean) - (offset if m == "hand" else 0.0)]
+        )
+    pose["shoulder"] = static_shoulder(srec, trial, record)
+    return pose
 
 
 def static_shoulder(srec: Recording, trial: TrialConfig, record: Mapping[str, Any]) -> list[float] | None:
@@ -996,9 +1009,9 @@ def clean_recording(
             "labels": shoulder_labels,
         }
         report.shoulder |= record
-    if report.clusters is not None and trial.static is not None:
-        srec = read_recording(trial.static.file, trial.static.format, trial=trial.name)
-        report.clusters["static"]["pose"]["shoulder"] = static_shoulder(srec, trial, record)
+    if trial.static is not None:  # the static trial's mean pose, for personalise.from: static
+        report.clusters = report.clusters or {"static": {"file": str(trial.static.file)}}
+        report.clusters["static"]["pose"] = static_pose(trial, record)
     report.shoulder_spread_m = float(
         np.linalg.norm(shoulder_centre - shoulder_centre.mean(axis=0), axis=1).max()
     )
