@@ -761,23 +761,29 @@ def _check_static_vertical(
         )
 
 
+@dataclass(frozen=True, eq=False)
+class _Pass:
+    """One cleaning pass: the recording's clock (s) and rate (Hz), the window's first and last
+    frame, the trial, the settings, and the report being filled in."""
+
+    times: np.ndarray
+    first_w: int
+    last_w: int
+    rate: float
+    trial: TrialConfig
+    settings: CleaningSettings
+    report: CleaningReport
+
+
 def _clean_series(
-    raw: np.ndarray,
-    name: str,
-    label: str,
-    field_name: str,
-    times: np.ndarray,
-    first_w: int,
-    last_w: int,
-    rate: float,
-    trial: TrialConfig,
-    settings: CleaningSettings,
-    report: CleaningReport,
+    raw: np.ndarray, name: str, label: str, field_name: str, ctx: _Pass
 ) -> tuple[np.ndarray, np.ndarray]:
     """One position series (n, 3) of the recording: gaps found, checked, filled; optional low-pass.
 
-    Returns the cleaned series and its filled flags (n,), int8; the gaps go into ``report``.
+    Returns the cleaned series and its filled flags (n,), int8; the gaps go into ``ctx.report``.
     """
+    times, first_w, last_w, rate = ctx.times, ctx.first_w, ctx.last_w, ctx.rate
+    trial, settings, report = ctx.trial, ctx.settings, ctx.report
     x = raw.copy()
     if np.isnan(x[first_w : last_w + 1]).any(axis=1).all():
         raise DataError(
@@ -850,15 +856,7 @@ def _centroid(
 
 
 def _functional_shoulder(
-    raw: dict[str, np.ndarray],
-    labels: list[str],
-    times: np.ndarray,
-    first_w: int,
-    last_w: int,
-    rate: float,
-    trial: TrialConfig,
-    settings: CleaningSettings,
-    report: CleaningReport,
+    raw: dict[str, np.ndarray], labels: list[str], ctx: _Pass
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """The sphere-fit shoulder centre (:mod:`armocap.preprocess.shoulder`) over the recording.
 
@@ -868,6 +866,8 @@ def _functional_shoulder(
     error naming the cluster's labels, a shorter one is filled, and the low-pass applies.
     """
     from armocap.preprocess.shoulder import functional_centre, lab_centre
+
+    times, first_w, last_w, trial = ctx.times, ctx.first_w, ctx.last_w, ctx.trial
 
     spec = trial.shoulder_spec
     assert spec is not None
@@ -904,10 +904,7 @@ def _functional_shoulder(
         context=context,
     )
     label = f"sphere fit in {', '.join(labels)}"
-    path, _ = _clean_series(
-        np.array(centre.path), "shoulder", label, "shoulder.labels", times, first_w, last_w, rate, trial,
-        settings, report,
-    )  # fmt: skip
+    path, _ = _clean_series(np.array(centre.path), "shoulder", label, "shoulder.labels", ctx)
     if np.isnan(path[first_w : last_w + 1]).any():
         raise DataError(
             f"the shoulder centre ({label}) is undefined at some frames of the window (the cluster "
@@ -945,6 +942,7 @@ def clean_recording(
         window=trial.window,
         window_frames=(first_w, last_w),
     )
+    ctx = _Pass(times, first_w, last_w, rec.rate, trial, settings, report)
     resolved, label_notes = _resolve_labels(rec, trial)
     report.labels = dict(resolved)
     report.notes.extend(label_notes)
@@ -976,9 +974,7 @@ def clean_recording(
             continue
         label = carried_labels.get(name, resolved.get(name, ""))
         field_name = f"markers.{name}" if name in specs else "shoulder"
-        series[name], filled[name] = _clean_series(
-            raw[name], name, label, field_name, times, first_w, last_w, rec.rate, trial, settings, report
-        )
+        series[name], filled[name] = _clean_series(raw[name], name, label, field_name, ctx)
     # on the raw positions, after the gaps were checked (a longer gap is the first problem)
     shoulder_pairs = [
         (f"shoulder[{i}]", f"shoulder[{j}]", "shoulder")
@@ -995,9 +991,7 @@ def clean_recording(
     sl = slice(first_w, last_w + 1)
     shoulder_labels = [resolved[f"shoulder[{i}]"] for i in range(len(trial.shoulder))]
     if sphere:
-        shoulder_centre, record = _functional_shoulder(
-            raw, shoulder_labels, times, first_w, last_w, rec.rate, trial, settings, report
-        )
+        shoulder_centre, record = _functional_shoulder(raw, shoulder_labels, ctx)
         shoulder_centre = shoulder_centre[sl]
     else:
         shoulder_centre = _centroid(series, len(trial.shoulder), sl, trial, report)
