@@ -40,6 +40,8 @@ from armocap.model.arm import N_DOF, N_Q
 from armocap.names import GRID_OBJECTIVES, MODEL_MARKERS, OBJECTIVES
 
 N_MARKERS = len(MODEL_MARKERS)
+N_CIRCLE = 7
+"""Parameters of a contact circle: centre (3), unit axis (3), radius (1)."""
 """The paper's six markers: the default of :attr:`Layout.n_markers` (a problem's own count is
 ``len(mech.marker_names)``)."""
 
@@ -51,13 +53,16 @@ class Layout:
     ``n`` is the number of steps N (nodes 0..N); ``n_sigma`` is N when the residual sum of eq. 5
     is lifted into running sums sigma_1..sigma_N (see :func:`build_problem`), else 0;
     ``moving``: the shoulder centre is a parameter per node (and so is p_0); ``n_markers``: the
-    number m of model markers (the paper's six by default).
+    number m of model markers (the paper's six by default); ``contact``: the task contact (a
+    hand point on a circle) adds two equality rows per node k = 1..N before eq. 5 and the
+    circle's centre, axis and radius (7) as the last parameters.
     """
 
     n: int
     n_sigma: int = 0
     moving: bool = False
     n_markers: int = N_MARKERS
+    contact: bool = False
 
     @property
     def n_x(self) -> int:
@@ -66,7 +71,19 @@ class Layout:
     @property
     def n_p(self) -> int:
         base = N_Q + (3 * self.n_markers + self.n_markers) * (self.n + 1) + 1
-        return base + (3 * (self.n + 1) + N_Q if self.moving else 0)
+        return base + (3 * (self.n + 1) + N_Q if self.moving else 0) + (N_CIRCLE if self.contact else 0)
+
+    @property
+    def circle_offset(self) -> int:
+        """Index of the circle's parameters (centre 3, axis 3, radius 1) in p: the last ones."""
+        return self.n_p - N_CIRCLE
+
+    def contact_rows(self) -> np.ndarray:
+        """(N, 2) rows of g of the contact constraints at nodes 1..N (empty without contact):
+        column 0 the point's distance from the circle's plane, column 1 its radial deviation."""
+        if not self.contact:
+            return np.zeros((0, 2), dtype=int)
+        return (N_Q + N_DOF) * self.n + self.n_sigma + np.arange(2 * self.n).reshape(self.n, 2)
 
     @property
     def inv_eps_index(self) -> int:
@@ -99,7 +116,8 @@ class Layout:
         return (N_Q + N_DOF) * self.n + np.arange(self.n_sigma)
 
     def n_g(self, objective: str) -> int:
-        return (N_Q + N_DOF) * self.n + self.n_sigma + (1 if objective in GRID_OBJECTIVES else 0)
+        contact = 2 * self.n if self.contact else 0
+        return (N_Q + N_DOF) * self.n + self.n_sigma + contact + (1 if objective in GRID_OBJECTIVES else 0)
 
     def pack_x(
         self, u: np.ndarray, tau: np.ndarray, q: np.ndarray, sigma: np.ndarray | None = None
@@ -127,9 +145,11 @@ class Layout:
         epsilon: float,
         shoulder: np.ndarray | None = None,
         p0: np.ndarray | None = None,
+        circle: tuple[np.ndarray, np.ndarray, float] | None = None,
     ) -> np.ndarray:
         """Parameter vector from q0 (36,), mbar (N+1, m, 3) (m, NaN allowed where w = 0), w (N+1, m);
-        for a moving shoulder also its path s (N+1, 3) and the start momentum p0 (36,)."""
+        for a moving shoulder also its path s (N+1, 3) and the start momentum p0 (36,); with
+        contact the circle (centre (3,), unit axis (3,), radius)."""
         shape = (self.n + 1, self.n_markers)
         if np.shape(mbar) != (*shape, 3) or np.shape(w) != shape:
             raise ValueError(
@@ -142,6 +162,11 @@ class Layout:
             if shoulder is None or p0 is None:
                 raise ValueError("a moving shoulder's parameters need its path s and the start momentum p0")
             parts += [np.ravel(np.asarray(shoulder, dtype=float)), np.ravel(np.asarray(p0, dtype=float))]
+        if self.contact:
+            if circle is None:
+                raise ValueError("a contact layout needs the circle (centre, axis, radius)")
+            centre, axis, radius = circle
+            parts += [np.ravel(centre), np.ravel(axis), [float(radius)]]
         return np.concatenate(parts)
 
 
@@ -161,6 +186,7 @@ class Problem:
     h: float
     jac_g: ca.Function
     hess_lag: ca.Function
+    contact: str | None = None  # the model marker kept on a circle (a task contact), if any
 
 
 def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
@@ -248,8 +274,58 @@ class _Assembler:
         return ca.MX(sp, ca.mtimes(a, ca.vertcat(*self.values)))
 
 
+def _contact_rows(
+    mech: Mechanics, marker: str, lay: Layout, q_free: ca.MX, p: ca.MX, lam_g: ca.MX
+) -> tuple[ca.MX, ca.MX, ca.MX]:
+    """The task contact's rows, their Jacobian and their Hessian (docs/method.md#task-contact).
+
+    The model point of ``marker`` (a hand marker: p_k = C q_k, linear in q) lies on the circle
+    (centre c, unit axis a, radius r; parameters) at every node k = 1..N:
+
+        a . (p_k - c) = 0                       (m: the distance from the circle's plane)
+        (|p_k - c|^2 - r^2) / (2 r) = 0         (m to first order: the radial deviation)
+
+    The first is linear in q; the second's Hessian is (lambda / r) C^T C per node.
+    """
+    n = lay.n
+    j = mech.marker_names.index(marker)
+    c_point = np.asarray(mech.marker_matrix[3 * j : 3 * j + 3])  # (3, 36)
+    cols = np.flatnonzero(np.abs(c_point).sum(axis=0))  # the hand body's coordinates
+    c_dm = ca.DM(c_point)
+    off = lay.circle_offset
+    centre, axis, radius = p[off : off + 3], p[off + 3 : off + 6], p[off + 6]
+    pts = ca.mtimes(c_dm, q_free) - ca.repmat(centre, 1, n)  # (3, N): p_k - c
+    plane = ca.mtimes(axis.T, pts)  # (1, N)
+    radial = (ca.sum1(pts**2) - radius**2) / (2.0 * radius)  # (1, N)
+    g_c = ca.reshape(ca.vertcat(plane, radial), -1, 1)  # rows in node order: (plane, radial) per node
+    qi = lay.q_index()
+    rows = np.repeat(np.arange(2 * n), cols.size)
+    col_idx = np.concatenate([qi[k, cols] for k in range(n) for _ in (0, 1)])
+    d_plane = ca.mtimes(axis.T, c_dm[:, cols.tolist()])  # (1, 12), the same at every node
+    d_radial = ca.mtimes(pts.T, c_dm[:, cols.tolist()]) / radius  # (N, 12)
+    # an MX's nonzeros are in column-major order: per node, per column, its (plane, radial) rows
+    both = ca.vertcat(ca.repmat(d_plane, 1, n), ca.reshape(d_radial.T, 1, cols.size * n))
+    values = ca.reshape(both, -1, 1)
+    j_c = ca.MX(ca.Sparsity.triplet(2 * n, lay.n_x, rows.tolist(), col_idx.tolist()), values)
+    lam_radial = lam_g[lay.contact_rows()[:, 1].tolist()]
+    block = np.triu(c_point[:, cols].T @ c_point[:, cols])
+    br, bc = np.nonzero(block)
+    order = np.lexsort((br, bc))  # column-major, as the MX's nonzeros
+    br, bc = br[order], bc[order]
+    h_rows = np.concatenate([qi[k, cols][br] for k in range(n)])
+    h_cols = np.concatenate([qi[k, cols][bc] for k in range(n)])
+    h_vals = ca.reshape(ca.mtimes(ca.DM(block[br, bc]), lam_radial.T / radius), -1, 1)
+    sp = ca.Sparsity.triplet(lay.n_x, lay.n_x, h_rows.tolist(), h_cols.tolist())
+    return g_c, j_c, ca.MX(sp, h_vals)
+
+
 def build_problem(
-    mech: Mechanics, n_steps: int, objective: str, *, lift_residual_sum: bool = False
+    mech: Mechanics,
+    n_steps: int,
+    objective: str,
+    *,
+    lift_residual_sum: bool = False,
+    contact: str | None = None,
 ) -> Problem:
     """Build the NLP of ``objective`` over N = ``n_steps`` steps of ``mech``'s time step.
 
@@ -261,6 +337,9 @@ def build_problem(
     sigma_k = sigma_{k-1} + S_k(q_k) (sigma_0 = S_0(q_0), N extra variables and equalities) and
     sigma_N / epsilon - 1 <= 0.  Same problem, same solutions; but the Jacobian has no dense row
     over all of q, which a QR-factorising QP solver (sqpmethod with qrqp) fills in disastrously.
+
+    ``contact`` (a model marker's name, on the hand) keeps that marker's model point on a circle
+    at every node 1..N (:func:`_contact_rows`; the circle is a parameter, ``Layout.pack_p``).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"unknown objective {objective!r}; one of {OBJECTIVES}")
@@ -271,7 +350,7 @@ def build_problem(
     hard = objective in GRID_OBJECTIVES
     lift = hard and lift_residual_sum
     m = mech.n_markers
-    lay = Layout(n, n if lift else 0, mech.moving, m)
+    lay = Layout(n, n if lift else 0, mech.moving, m, contact is not None)
     n_g = lay.n_g(objective)
     stage = _stage_functions(mech)
     x = ca.MX.sym("x", lay.n_x)
@@ -352,11 +431,11 @@ def build_problem(
     j_g = jac.build()
     g, g_nlp = g_stage, g_value
     q_cols = lay.q_index().ravel().tolist()
+    eq5 = eq5_row = None
     if lift:
         prev = ca.vertcat(s_node[0], sigma[: n - 1])
         chain = sigma - prev - s_node[1:].T  # sigma_k - sigma_{k-1} - S_k = 0, k = 1..N
-        g = ca.vertcat(g, chain, sigma[n - 1] * inv_eps - 1.0)  # eq. 5, scaled
-        g_nlp = ca.vertcat(g_nlp, chain, sigma[n - 1] * inv_eps - 1.0)
+        g, g_nlp = ca.vertcat(g, chain), ca.vertcat(g_nlp, chain)
         si = lay.sigma_index()
         j_sig = ca.DM.triplet(
             list(range(n)) + list(range(1, n)),
@@ -369,15 +448,20 @@ def build_problem(
             ca.Sparsity.triplet(n, lay.n_x, np.repeat(np.arange(n), N_Q).tolist(), q_cols),
             ca.reshape(-grad_s_q, -1, 1),
         )
+        j_g = ca.vertcat(j_g, j_chain_q + j_sig)
+        eq5 = sigma[n - 1] * inv_eps - 1.0  # eq. 5, scaled
         eq5_row = ca.MX(ca.Sparsity.triplet(1, lay.n_x, [0], [int(si[-1])]), inv_eps)
-        j_g = ca.vertcat(j_g, j_chain_q + j_sig, eq5_row)
     elif hard:
-        g = ca.vertcat(g, s_sum * inv_eps - 1.0)  # eq. 5, scaled
-        g_nlp = ca.vertcat(g_nlp, s_sum * inv_eps - 1.0)
+        eq5 = s_sum * inv_eps - 1.0  # eq. 5, scaled
         eq5_row = ca.MX(
             ca.Sparsity.triplet(1, lay.n_x, [0] * (N_Q * n), q_cols), ca.reshape(grad_s_q * inv_eps, -1, 1)
         )
-        j_g = ca.vertcat(j_g, eq5_row)
+    contact_hess = None
+    if contact is not None:  # the task contact: a hand point on a circle at nodes 1..N
+        g_c, j_c, contact_hess = _contact_rows(mech, contact, lay, q_free, p, lam_g)
+        g, g_nlp, j_g = ca.vertcat(g, g_c), ca.vertcat(g_nlp, g_c), ca.vertcat(j_g, j_c)
+    if eq5 is not None:
+        g, g_nlp, j_g = ca.vertcat(g, eq5), ca.vertcat(g_nlp, eq5), ca.vertcat(j_g, eq5_row)
 
     # objective (paper section 3.2) and its Hessian
     tau_i = ti.ravel()
@@ -418,6 +502,8 @@ def build_problem(
         hess = hess + hm.build()
     if hess_obj is not None:
         hess = hess + lam_f * hess_obj
+    if contact_hess is not None:
+        hess = hess + contact_hess
     hess = ca.triu(hess)
 
     nlp = {"x": x, "p": p, "f": f, "g": g_nlp}
@@ -425,7 +511,9 @@ def build_problem(
     hess_lag = ca.Function(
         "nlp_hess_l", [x, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
     )
-    return Problem(objective=objective, layout=lay, nlp=nlp, h=h, jac_g=jac_g, hess_lag=hess_lag)
+    return Problem(
+        objective=objective, layout=lay, nlp=nlp, h=h, jac_g=jac_g, hess_lag=hess_lag, contact=contact
+    )
 
 
 def constraint_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:

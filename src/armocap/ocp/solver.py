@@ -312,6 +312,7 @@ class SolveResult:
     solve_s: float
     settings: OCPSettings
     solver_settings: SolverSettings
+    max_contact_violation: float | None = None  # m, with a task contact: the point's distance from the circle
 
     @property
     def max_constraint_violation(self) -> float:
@@ -344,6 +345,7 @@ def run_solve(
     solver: SolverSettings,
     build_s: float = 0.0,
     shoulder: np.ndarray | None = None,
+    circle: Any = None,
 ) -> SolveResult:
     """Solve ``problem`` once; never raises for a solver failure (status 'failed').
 
@@ -358,7 +360,10 @@ def run_solve(
     hard = problem.objective in GRID_OBJECTIVES
     path = mech.shoulder_path(shoulder, n + 1)
     p0 = mech.rest_momentum(base_velocity(path, mech.h)) if mech.moving else None
-    p = lay.pack_p(q0, mbar, w, epsilon if hard else np.inf, path, p0)
+    if lay.contact and circle is None:
+        raise ValueError("a problem with a task contact needs its circle")
+    circle_p = None if circle is None else (circle.centre, circle.axis, circle.radius)
+    p = lay.pack_p(q0, mbar, w, epsilon if hard else np.inf, path, p0, circle_p)
     sigma0 = None
     if lay.n_sigma:  # running residual sums at the guess
         sigma0 = np.cumsum(weighted_squared_residuals(mech, guess.q, mbar, w).sum(axis=1))[1:]
@@ -420,6 +425,10 @@ def run_solve(
         s_sum = marker_residual_sum(mech, q, mbar, w)
     else:
         max_g = max_del = s_sum = float("nan")
+    max_contact = None
+    if lay.contact:  # the contact point's distance from the circle at nodes 1..N
+        point = (q[1:] @ mech.marker_matrix.T).reshape(n, -1, 3)[:, mech.marker_names.index(problem.contact)]
+        max_contact = float(circle.distances(point).max()) if finite else float("nan")
     margin = 1.0 - s_sum / epsilon if hard and np.isfinite(epsilon) else float("nan")
     ok = (
         success
@@ -427,6 +436,7 @@ def run_solve(
         and max_g <= settings.check_tolerance
         and max_del <= settings.check_tolerance
         and (not hard or margin >= -1e-6)
+        and (max_contact is None or max_contact <= settings.check_tolerance)
     )
     if success and not ok:
         return_status += " (failed the re-check of constraints, eq. 2 or eq. 5)"
@@ -448,6 +458,7 @@ def run_solve(
         eq5_margin=margin,
         max_g_violation=max_g,
         max_del_residual=max_del,
+        max_contact_violation=max_contact,
         build_s=build_s,
         solve_s=solve_s,
         settings=settings,

@@ -1,0 +1,183 @@
+"""The task's geometry from the markers: the circle a hand point moves on (a steering wheel's rim).
+
+NUMERIC only.  :func:`fit_circle` fits a circle in 3D to a point's path: the plane first (the
+least-squares plane through the points: their centroid and the direction of least spread, from a
+singular value decomposition), then the circle in that plane (the algebraic least squares of
+Kasa (1976), refined by Gauss-Newton on the geometric distances; the fits Chernov (2010) surveys).
+A hand that grips a turning wheel moves rigidly with it, so every hand-fixed point moves on a
+circle about the wheel's axis; the fit of the hand marker's path gives the circle of that point.
+
+A fit is refused when the path cannot determine the circle: points on a line (the plane is
+undetermined), an arc too short for its curvature to be told from noise (``min_arc_deg``), or a
+residual beyond ``max_residual``.
+
+* I. Kasa (1976). A circle fitting procedure and its error analysis. IEEE Transactions on
+  Instrumentation and Measurement IM-25(1):8-14.
+* N. Chernov (2010). Circular and Linear Regression: Fitting Circles and Lines by Least Squares.
+  Chapman & Hall/CRC.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armocap.errors import DataError
+
+__all__ = ["Circle", "fit_circle"]
+
+MIN_POINTS = 5
+"""Fewest finite points a circle fit takes."""
+
+
+@dataclass(frozen=True, eq=False)
+class Circle:
+    """A circle in 3D and how well a path fits it.
+
+    Attributes
+    ----------
+    centre
+        Shape (3,), m.
+    axis
+        Shape (3,), the unit normal of the circle's plane (its largest component positive).
+    radius
+        m.
+    rms_residual, max_residual
+        m, the points' distances from the circle (in the plane and out of it together).
+    out_of_plane_rms
+        m, the points' distances from the plane alone.
+    arc_deg
+        The arc the points span about the centre (degrees; 360 less the largest angular gap).
+    n_points
+        The finite points used.
+    """
+
+    centre: np.ndarray
+    axis: np.ndarray
+    radius: float
+    rms_residual: float
+    max_residual: float
+    out_of_plane_rms: float
+    arc_deg: float
+    n_points: int
+
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """Each point's distance from the circle (m), shape (n,)."""
+        d = np.asarray(points, dtype=float) - self.centre
+        normal = d @ self.axis
+        radial = np.linalg.norm(d - np.outer(normal, self.axis), axis=1) - self.radius
+        return np.sqrt(radial**2 + normal**2)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON types (m, degrees)."""
+        return {
+            "centre_m": [float(v) for v in self.centre],
+            "axis": [float(v) for v in self.axis],
+            "radius_m": float(self.radius),
+            "rms_residual_m": float(self.rms_residual),
+            "max_residual_m": float(self.max_residual),
+            "out_of_plane_rms_m": float(self.out_of_plane_rms),
+            "arc_deg": float(self.arc_deg),
+            "n_points": int(self.n_points),
+        }
+
+
+def _plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Centroid (3,), in-plane basis (2, 3), unit normal (3,) and singular values of the plane fit."""
+    centroid = points.mean(axis=0)
+    _, sv, vt = np.linalg.svd(points - centroid, full_matrices=False)
+    normal = vt[2] if vt[2][np.argmax(np.abs(vt[2]))] > 0 else -vt[2]
+    return centroid, vt[:2], normal, sv
+
+
+def _circle_2d(xy: np.ndarray, iterations: int = 50) -> tuple[np.ndarray, float]:
+    """Centre (2,) and radius of the circle through 2D points: Kasa's algebraic fit, refined by
+    Gauss-Newton on the geometric distances |x - c| - r."""
+    a = np.column_stack([2.0 * xy, np.ones(len(xy))])
+    sol = np.linalg.lstsq(a, (xy**2).sum(axis=1), rcond=None)[0]
+    c = sol[:2]
+    r = float(np.sqrt(sol[2] + c @ c))
+    for _ in range(iterations):
+        d = xy - c
+        rho = np.linalg.norm(d, axis=1)
+        res = rho - r
+        jac = np.column_stack([-d / rho[:, None], -np.ones(len(xy))])
+        step = np.linalg.lstsq(jac, -res, rcond=None)[0]
+        c, r = c + step[:2], r + float(step[2])
+        if np.abs(step).max() < 1e-14:
+            break
+    return c, r
+
+
+def _arc_deg(xy: np.ndarray, centre: np.ndarray) -> float:
+    angles = np.sort(np.arctan2(xy[:, 1] - centre[1], xy[:, 0] - centre[0]))
+    gaps = np.diff(np.concatenate([angles, [angles[0] + 2.0 * np.pi]]))
+    return float(np.degrees(2.0 * np.pi - gaps.max()))
+
+
+def fit_circle(
+    points: np.ndarray,
+    *,
+    max_residual: float,
+    min_arc_deg: float,
+    context: Mapping[str, Any] | None = None,
+) -> Circle:
+    """The least-squares circle of a path (plane, then circle in it); refused when ill-posed.
+
+    Parameters
+    ----------
+    points
+        Shape (n, 3), m, NaN rows ignored.
+    max_residual
+        m, the largest RMS distance of the points from the circle.
+    min_arc_deg
+        Degrees, the least arc the points must span about the centre.
+    context
+        ``trial``, ``file``, ``field`` for the error messages.
+
+    Raises
+    ------
+    DataError
+        Fewer than :data:`MIN_POINTS` points; points on a line; an arc below ``min_arc_deg``; an
+        RMS residual above ``max_residual``.
+    """
+    ctx = dict(context or {})
+    x = np.asarray(points, dtype=float)
+    x = x[np.isfinite(x).all(axis=1)]
+    if len(x) < MIN_POINTS:
+        raise DataError(f"a circle fit needs {MIN_POINTS} points or more, got {len(x)}", **ctx)
+    centroid, basis, normal, sv = _plane(x)
+    if not sv[1] > 1e-6 * max(sv[0], 1e-300):
+        raise DataError(
+            "the hand's path is a straight line: no circle (and no wheel plane) is determined; "
+            "give the wheel in the config (task.wheel) or choose a window in which the hand turns it",
+            **ctx,
+        )
+    xy = (x - centroid) @ basis.T
+    c2, radius = _circle_2d(xy)
+    arc = _arc_deg(xy, c2)
+    if not arc >= min_arc_deg:
+        raise DataError(
+            f"the hand's path spans an arc of {arc:.1f} degrees about the fitted centre (need "
+            f"{min_arc_deg:g}): too short for its curvature to be told from noise (radius "
+            f"{radius:.3f} m); give the wheel in the config (task.wheel), lengthen the window, or "
+            "lower task.min_arc_deg",
+            **ctx,
+        )
+    centre = centroid + c2 @ basis
+    circle = Circle(centre, normal, radius, 0.0, 0.0, 0.0, arc, len(x))
+    dist = circle.distances(x)
+    rms = float(np.sqrt(np.mean(dist**2)))
+    out = float(np.sqrt(np.mean(((x - centre) @ normal) ** 2)))
+    if not rms <= max_residual:
+        raise DataError(
+            f"the hand's path is not a circle: RMS distance {1000 * rms:.1f} mm from the best circle "
+            f"(radius {radius:.3f} m; {1000 * out:.1f} mm out of its plane) exceeds "
+            f"{1000 * max_residual:g} mm (task.max_residual): the hand does not hold the rim in this "
+            "window, or the marker slides; give the wheel in the config or choose another window",
+            **ctx,
+        )
+    return Circle(centre, normal, float(radius), rms, float(dist.max()), out, arc, len(x))

@@ -1,0 +1,114 @@
+"""The task contact (issue 15, item 1): the circle a hand point moves on, and the solves that keep
+the hand's model point on it.
+
+Tolerances.  The circle fit on exact points recovers the circle to round-off (1e-9 m); with
+0.5 mm noise per coordinate on 60 points spanning 90 degrees of a 0.25 m circle the centre and
+radius are within 2 mm (a least-squares estimate's error shrinks like the noise over the square
+root of the points, amplified by the arc's shortness: about 0.5 mm here, 2 mm bound).  The
+synthetic generator's hand turns rigidly with the wheel, so its (artefact- and noise-free) hand
+marker moves on a circle about the wheel's axis to the generator's inverse-kinematics tolerance
+(1e-8 m).  A contact solve keeps the point on the circle to IPOPT's constraint tolerance
+(``constr_viol_tol`` 1e-10 in metres): 1e-9 m at every node.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from armocap.config import CleaningSettings, TrialConfig, load_config
+from armocap.errors import DataError
+from armocap.io.tables import measured_marker_array
+from armocap.mechanics.dnsm import build_mechanics
+from armocap.mechanics.ik import solve_ik
+from armocap.model.personalise import personalise
+from armocap.ocp.guess import projected_guess
+from armocap.ocp.problem import build_problem
+from armocap.ocp.solver import run_solve
+from armocap.preprocess.cleaning import clean_trial
+from armocap.preprocess.task import fit_circle
+from settings_util import ocp_settings, solver_settings
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def circle_points(n: int, arc_deg: float, noise: float, seed: int = 0) -> tuple[np.ndarray, tuple]:
+    rng = np.random.default_rng(seed)
+    centre, axis, radius = np.array([0.1, 0.8, -0.4]), np.array([0.0, 0.42261826, 0.90630779]), 0.25
+    e1 = np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(axis, e1)
+    t = np.radians(np.linspace(-30.0, -30.0 + arc_deg, n))
+    x = centre + radius * (np.outer(np.cos(t), e1) + np.outer(np.sin(t), e2))
+    return x + rng.normal(0.0, noise, x.shape), (centre, axis, radius)
+
+
+def test_a_circle_is_recovered_exactly_and_to_the_noise() -> None:
+    x, (centre, axis, radius) = circle_points(60, 90.0, 0.0)
+    c = fit_circle(x, max_residual=0.005, min_arc_deg=20.0)
+    np.testing.assert_allclose(c.centre, centre, atol=1e-9)
+    np.testing.assert_allclose(c.axis, axis, atol=1e-9)
+    assert c.radius == pytest.approx(radius, abs=1e-9) and c.rms_residual < 1e-9
+    assert c.arc_deg == pytest.approx(90.0, abs=1e-6)
+    x, _ = circle_points(60, 90.0, 0.0005)
+    c = fit_circle(x, max_residual=0.005, min_arc_deg=20.0)
+    assert np.linalg.norm(c.centre - centre) < 0.002 and abs(c.radius - radius) < 0.002
+    assert 0.0005 < c.rms_residual < 0.0012  # the noise, about sqrt(3) x 0.5 mm less the fitted dof
+
+
+def test_an_ill_posed_circle_is_refused_with_the_reason() -> None:
+    line = np.outer(np.linspace(0, 0.2, 30), [1.0, 0.2, 0.1])
+    with pytest.raises(DataError, match="straight line"):
+        fit_circle(line, max_residual=0.005, min_arc_deg=20.0)
+    short, _ = circle_points(30, 8.0, 0.0)
+    with pytest.raises(DataError, match=r"arc of 8\.0 degrees"):
+        fit_circle(short, max_residual=0.005, min_arc_deg=20.0)
+    noisy, _ = circle_points(60, 90.0, 0.01)
+    with pytest.raises(DataError, match="not a circle"):
+        fit_circle(noisy, max_residual=0.005, min_arc_deg=20.0)
+
+
+def test_the_synthetic_hand_moves_on_a_circle_about_the_wheel_axis() -> None:
+    truth = pd.read_csv(ROOT / "data" / "raw" / "steering_quarter_turn.truth.tsv", sep="\t")
+    hand = truth[["hand_x", "hand_y", "hand_z"]].to_numpy()[20:70]  # the movement window
+    c = fit_circle(hand, max_residual=0.005, min_arc_deg=20.0)
+    assert c.rms_residual < 1e-7 and c.arc_deg == pytest.approx(90.0, abs=0.1)  # the quarter turn
+    np.testing.assert_allclose(c.axis, [0.0, 0.42261826, 0.90630779], atol=1e-5)  # the wheel tilt, 25 deg
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    cfg = load_config(ROOT / "config" / "config.yaml")
+    trial = TrialConfig.from_dict("steering", cfg["trials"]["steering"], ROOT)
+    clean, _ = clean_trial(trial, CleaningSettings.from_dict(cfg["cleaning"]))
+    model = personalise(clean, trial)
+    mech = build_mechanics(model, 0.01)
+    mbar = measured_marker_array(clean, fit_filled=False)
+    ik = solve_ik(mech, mbar, q_start=model.q0)
+    return mech, model, mbar, ik
+
+
+@pytest.mark.parametrize("objective", ["marker_fit", "min_torque_change"])
+def test_a_contact_solve_keeps_the_hand_point_on_the_circle(shipped, objective) -> None:
+    mech, model, mbar, ik = shipped
+    circle = fit_circle(mbar[:, mech.marker_names.index("hand")], max_residual=0.005, min_arc_deg=20.0)
+    settings, solver = ocp_settings(), solver_settings()
+    problem = build_problem(mech, len(mbar) - 1, objective, contact="hand")
+    assert problem.layout.n_g(objective) == build_problem(mech, len(mbar) - 1, objective).layout.n_g(
+        objective
+    ) + 2 * (len(mbar) - 1)
+    guess = projected_guess(mech, model.q0, np.vstack([model.q0, ik.q[1:]]), u_bound=settings.u_bound)
+    result = run_solve(
+        mech, problem, q0=model.q0, mbar=mbar, rate=1, init="ik", guess=guess,
+        epsilon=0.03 if objective != "marker_fit" else np.inf, settings=settings, solver=solver,
+        circle=circle,
+    )  # fmt: skip
+    assert result.status == "success", result.return_status
+    assert result.max_contact_violation < 1e-9
+    point = (result.q[1:] @ mech.marker_matrix.T).reshape(len(mbar) - 1, -1, 3)[
+        :, mech.marker_names.index("hand")
+    ]
+    assert circle.distances(point).max() < 1e-9
+    assert result.max_del_residual < 1e-8  # eq. 2 still holds: the torques absorb the contact's force
