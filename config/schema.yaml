@@ -189,6 +189,46 @@ properties:
             upper_arm: {type: array, items: {$ref: "#/definitions/label"}, minItems: 3}
             forearm: {type: array, items: {$ref: "#/definitions/label"}, minItems: 3}
             hand: {type: array, items: {$ref: "#/definitions/label"}, minItems: 3}
+        task:
+          description: >
+            the task's contact (docs/method.md#task-contact): with contact wheel a hand marker's
+            model point stays on a circle (a steering wheel's rim) at every node of the marker
+            fit and of every grid solve, measured or not
+          type: object
+          additionalProperties: false
+          properties:
+            contact:
+              description: none (the paper) or wheel
+              type: string
+              enum: [none, wheel]
+              default: none
+            marker:
+              description: the hand marker whose model point holds the rim
+              type: string
+              minLength: 1
+              default: hand
+            wheel:
+              description: >
+                the circle: centre (m, lab), axis (any length) and radius (m); absent: a
+                least-squares circle fit of the marker's path over the window
+              type: object
+              additionalProperties: false
+              required: [centre, axis, radius]
+              properties:
+                centre: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+                axis: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+                radius: {type: number, exclusiveMinimum: 0}
+            max_residual:
+              description: the circle fit's largest RMS distance of the path from the circle (m)
+              type: number
+              exclusiveMinimum: 0
+              default: 0.005
+            min_arc_deg:
+              description: the least arc (degrees) the path must span for the fit to determine a circle
+              type: number
+              exclusiveMinimum: 0
+              default: 20.0
+          default: {}
         personalise:
           description: where the arm's geometry comes from
           type: object

@@ -211,6 +211,7 @@ ABSENT = {
     "upper_arm": ["A1", "A2", "A3"],
     "forearm": ["F1", "F2", "F3"],
     "hand": ["H1", "H2", "H3"],
+    "wheel": {"centre": [0.0, 0.84, -0.46], "axis": [0.0, 0.42, 0.91], "radius": 0.19},
 }
 
 
@@ -367,6 +368,7 @@ OPTIONAL = {
     ("TrialConfig", "static"),
     ("TrialConfig", "clusters"),
     ("TrialConfig", "personalise_from"),
+    ("TrialConfig", "task"),
 }  # absent: not given
 
 

@@ -112,3 +112,25 @@ def test_a_contact_solve_keeps_the_hand_point_on_the_circle(shipped, objective) 
     ]
     assert circle.distances(point).max() < 1e-9
     assert result.max_del_residual < 1e-8  # eq. 2 still holds: the torques absorb the contact's force
+
+
+def test_the_task_config_and_the_cleaning_summary() -> None:
+    from armocap.config import SCHEMA_PATH, load_yaml, validate_config
+    from armocap.errors import ConfigError
+
+    cfg = load_yaml(ROOT / "config" / "config.yaml")
+    cfg["trials"]["steering"]["task"] = {"contact": "wheel"}
+    done = validate_config(cfg, SCHEMA_PATH)
+    trial = TrialConfig.from_dict("steering", done["trials"]["steering"], ROOT)
+    assert trial.task is not None and trial.task.marker == "hand" and trial.task.wheel is None
+    _, report = clean_trial(trial, CleaningSettings.from_dict(done["cleaning"]))
+    task = report.to_dict()["task"]
+    assert task["marker"] == "hand" and task["circle"]["arc_deg"] > 85.0
+    assert task["circle"]["rms_residual_m"] < 0.001  # the hand marker's artefact and noise
+    bad = load_yaml(ROOT / "config" / "config.yaml")
+    bad["trials"]["steering"]["task"] = {"contact": "wheel", "marker": "wr_th"}
+    with pytest.raises(ConfigError) as err:
+        validate_config(bad, SCHEMA_PATH)
+    assert err.value.field == "trials.steering.task.marker"
+    none = validate_config(load_yaml(ROOT / "config" / "config.yaml"), SCHEMA_PATH)
+    assert TrialConfig.from_dict("steering", none["trials"]["steering"], ROOT).task is None

@@ -243,6 +243,26 @@ def validate_config(
                     field=where,
                 )
             seen[key] = marker
+        task = trial["task"]
+        if task["contact"] != "none":
+            marker = task["marker"]
+            if (
+                marker not in trial["markers"]
+                or MarkerSpec.of(marker, trial["markers"][marker]).body != "hand"
+            ):
+                raise ConfigError(
+                    f"task.marker '{marker}' must be a model marker on the hand (the point that holds the rim)",
+                    trial=name,
+                    file=file,
+                    field=f"trials.{name}.task.marker",
+                )
+            if "wheel" in task and not np.linalg.norm(task["wheel"]["axis"]) > 0:
+                raise ConfigError(
+                    "task.wheel.axis must not be zero",
+                    trial=name,
+                    file=file,
+                    field=f"trials.{name}.task.wheel.axis",
+                )
         if trial["personalise"]["from"] == "static" and "static" not in trial:
             raise ConfigError(
                 "personalise.from static needs a static trial (trials.<trial>.static)",
@@ -363,6 +383,46 @@ class MarkerSpec:
 
 
 @dataclass(frozen=True)
+class TaskSpec:
+    """The task's contact (``trials.<trial>.task``).
+
+    Attributes
+    ----------
+    contact
+        ``none`` or ``wheel``.
+    marker
+        The hand marker held on the circle.
+    wheel
+        (centre (3,), axis (3,), radius) from the config, or None for a circle fit.
+    max_residual, min_arc_deg
+        The circle fit's bounds (m, degrees).
+    """
+
+    contact: str
+    marker: str
+    wheel: tuple[tuple[float, ...], tuple[float, ...], float] | None
+    max_residual: float
+    min_arc_deg: float
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> TaskSpec:
+        """From a validated ``task`` object (the schema fills the defaults)."""
+        w = d.get("wheel")
+        wheel = (
+            None
+            if w is None
+            else (tuple(map(float, w["centre"])), tuple(map(float, w["axis"])), float(w["radius"]))
+        )
+        return cls(
+            contact=str(d["contact"]),
+            marker=str(d["marker"]),
+            wheel=wheel,
+            max_residual=float(d["max_residual"]),
+            min_arc_deg=float(d["min_arc_deg"]),
+        )
+
+
+@dataclass(frozen=True)
 class StaticSpec:
     """A static calibration trial: its file, format (None: from the extension) and window (s)."""
 
@@ -443,6 +503,7 @@ class TrialConfig:
     static: StaticSpec | None = None  # absent: no static trial
     clusters: Mapping[str, tuple[str, ...]] | None = None  # absent: no technical clusters
     personalise_from: str | None = None  # absent: first_frame
+    task: TaskSpec | None = None  # absent: no contact
 
     @property
     def specs(self) -> dict[str, MarkerSpec]:
@@ -488,6 +549,7 @@ class TrialConfig:
                 ),
                 clusters={b: tuple(map(str, v)) for b, v in (d.get("clusters") or {}).items()} or None,
                 personalise_from=str(d["personalise"]["from"]),
+                task=TaskSpec.from_dict(d["task"]) if d["task"]["contact"] != "none" else None,
                 shoulder=shoulder_labels(d["shoulder"]),
                 shoulder_spec=(
                     ShoulderSpec.from_dict(d["shoulder"]) if isinstance(d["shoulder"], Mapping) else None

@@ -7,6 +7,7 @@ rule marker_fit:
         model="results/{trial}/model.json",
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
+        summary="results/{trial}/cleaning.json",
     output:
         trajectory="results/{trial}/marker_fit/trajectory.tsv",
         stats="results/{trial}/marker_fit/stats.json",
@@ -36,6 +37,7 @@ rule solve:
         model="results/{trial}/model.json",
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
+        summary="results/{trial}/cleaning.json",
         marker_fit="results/{trial}/marker_fit/stats.json",
     output:
         trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/trajectory.tsv",

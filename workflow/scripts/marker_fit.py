@@ -9,7 +9,12 @@ sm = snakemake
 
 with step_log(sm.log[0], f"marker_fit {sm.params.trial}") as log:
     data = load_trial_data(
-        sm.input.model, sm.input.clean, sm.input.ik, sm.params.trial, fit_filled=sm.params.fit_filled
+        sm.input.model,
+        sm.input.clean,
+        sm.input.ik,
+        sm.params.trial,
+        fit_filled=sm.params.fit_filled,
+        summary=sm.input.summary,
     )
     table, stats, result = marker_fit_step(
         data,

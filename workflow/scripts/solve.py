@@ -10,7 +10,12 @@ w = sm.wildcards
 
 with step_log(sm.log[0], f"solve {sm.params.trial} {w.objective}/{w.init}/n{w.rate}") as log:
     data = load_trial_data(
-        sm.input.model, sm.input.clean, sm.input.ik, sm.params.trial, fit_filled=sm.params.fit_filled
+        sm.input.model,
+        sm.input.clean,
+        sm.input.ik,
+        sm.params.trial,
+        fit_filled=sm.params.fit_filled,
+        summary=sm.input.summary,
     )
     residual_per_node, _ = read_marker_fit(sm.input.marker_fit, sm.params.trial)
     table, stats, result = solve_step(

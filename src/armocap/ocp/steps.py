@@ -59,6 +59,17 @@ class TrialData:
     fit_filled: bool  # cleaning.fit_filled: whether the filled samples stay in mbar
     source: str = ""  # the clean-marker file the window came from (named in errors)
     shoulder: np.ndarray | None = None  # (N+1, 3) m, a moving shoulder's path s(t); None: fixed
+    contact: tuple[str, Any] | None = None  # (the hand marker, its Circle): the task contact
+
+    @property
+    def contact_marker(self) -> str | None:
+        """The marker the task contact holds on its circle, None without a contact."""
+        return None if self.contact is None else self.contact[0]
+
+    @property
+    def circle(self) -> Any:
+        """The task contact's circle (:class:`armocap.preprocess.task.Circle`), None without one."""
+        return None if self.contact is None else self.contact[1]
 
     @property
     def n_steps(self) -> int:
@@ -82,7 +93,13 @@ class TrialData:
 
 
 def load_trial_data(
-    model_path: str | Path, clean_path: str | Path, ik_path: str | Path, trial: str, *, fit_filled: bool
+    model_path: str | Path,
+    clean_path: str | Path,
+    ik_path: str | Path,
+    trial: str,
+    *,
+    fit_filled: bool,
+    summary: str | Path | None = None,
 ) -> TrialData:
     """Read the model, the clean markers and the IK poses, and build the mechanics at their h.
 
@@ -130,6 +147,18 @@ def load_trial_data(
     except DataError as exc:
         raise exc.with_context(trial=trial, file=str(clean_path)) from None
     # h is rounded to 1e-9 s so that a recording's float time stamps give one reproducible step
+    contact = None
+    if summary is not None:  # the task contact's circle, from the cleaning summary
+        from armocap.preprocess.task import Circle
+
+        try:
+            task = json.loads(Path(summary).read_text()).get("task")
+        except (OSError, json.JSONDecodeError) as exc:
+            raise DataError(
+                f"cannot read the cleaning summary: {exc}", trial=trial, file=str(summary)
+            ) from exc
+        if task is not None:
+            contact = (str(task["marker"]), Circle.from_dict(task["circle"]))
     return TrialData(
         model=model,
         mech=build_mechanics(model, round(h, 9)),
@@ -140,6 +169,7 @@ def load_trial_data(
         filled=filled,
         fit_filled=bool(fit_filled),
         source=str(clean_path),
+        contact=contact,
     )
 
 
@@ -158,6 +188,9 @@ def _tables(data: TrialData, result: SolveResult, extra: dict[str, Any]) -> tupl
     table = trajectory_table(data.mech, result, data.times, data.mbar)
     residuals = marker_residual_norms(data.mech, result.q, data.mbar)
     extra = {**extra, **data.sample_counts(result.included_nodes), "versions": versions()}
+    if data.contact is not None:  # the task contact: which marker, and its distance from the circle
+        extra["contact_marker"] = data.contact_marker
+        extra["max_contact_violation"] = result.max_contact_violation
     stats = stats_dict(result, data.mbar, residuals, measured=data.measured, extra=extra)
     return table, stats
 
@@ -176,7 +209,7 @@ def marker_fit_step(
 ) -> tuple[Columns, dict[str, Any], SolveResult]:
     """Paper section 3.2.1 at the full rate, initialised with the IK poses; derives epsilon."""
     t0 = time.perf_counter()
-    problem = build_problem(data.mech, data.n_steps, "marker_fit")
+    problem = build_problem(data.mech, data.n_steps, "marker_fit", contact=data.contact_marker)
     build_s = time.perf_counter() - t0
     targets = np.vstack([data.model.q0, data.ik_q[1:]])
     guess = projected_guess(
@@ -184,7 +217,7 @@ def marker_fit_step(
     )
     result = run_solve(
         data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=1, init="ik", guess=guess,
-        epsilon=np.inf, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder,
+        epsilon=np.inf, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder, circle=data.circle,
     )  # fmt: skip
     residuals = marker_residual_norms(data.mech, result.q, data.mbar)
     # r_k = sum_j w_j ||C_j q_k - mbar_kj||^2 over the measured markers: the fit's S per node
@@ -236,7 +269,13 @@ def solve_step(
         raise ConfigError(f"unknown objective {objective!r}", trial=trial, field="grid.objectives")
     _check_rate(rate, data.n_steps, trial, data.source)
     t0 = time.perf_counter()
-    problem = build_problem(data.mech, data.n_steps, objective, lift_residual_sum=solver.lift_residual_sum)
+    problem = build_problem(
+        data.mech,
+        data.n_steps,
+        objective,
+        lift_residual_sum=solver.lift_residual_sum,
+        contact=data.contact_marker,
+    )
     guess = initial_guess(
         data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder
     )
@@ -245,7 +284,7 @@ def solve_step(
     epsilon = epsilon_for(residual_per_node, nodes, settings)
     result = run_solve(
         data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=rate, init=init, guess=guess,
-        epsilon=epsilon, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder,
+        epsilon=epsilon, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder, circle=data.circle,
     )  # fmt: skip
     extra = {
         "trial": trial,

@@ -71,6 +71,41 @@ class Circle:
         radial = np.linalg.norm(d - np.outer(normal, self.axis), axis=1) - self.radius
         return np.sqrt(radial**2 + normal**2)
 
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Circle:
+        """A circle from :meth:`to_dict`'s output."""
+        return cls(
+            centre=np.asarray(d["centre_m"], dtype=float),
+            axis=np.asarray(d["axis"], dtype=float),
+            radius=float(d["radius_m"]),
+            rms_residual=float(d["rms_residual_m"]),
+            max_residual=float(d["max_residual_m"]),
+            out_of_plane_rms=float(d["out_of_plane_rms_m"]),
+            arc_deg=float(d["arc_deg"]),
+            n_points=int(d["n_points"]),
+        )
+
+    @classmethod
+    def given(cls, centre: Any, axis: Any, radius: float, points: np.ndarray) -> Circle:
+        """A circle given in the config (axis normalised), with ``points``' distances from it."""
+        a = np.asarray(axis, dtype=float)
+        circle = cls(
+            np.asarray(centre, dtype=float), a / np.linalg.norm(a), float(radius), 0.0, 0.0, 0.0, 0.0, 0
+        )
+        x = np.asarray(points, dtype=float)
+        x = x[np.isfinite(x).all(axis=1)]
+        dist = circle.distances(x)
+        out = float(np.sqrt(np.mean(((x - circle.centre) @ circle.axis) ** 2))) if len(x) else float("nan")
+        xy_arc = 0.0
+        if len(x) >= 2:
+            e1 = np.linalg.svd(np.eye(3) - np.outer(circle.axis, circle.axis))[0][:, :2]
+            xy = (x - circle.centre) @ e1
+            xy_arc = _arc_deg(xy, np.zeros(2))
+        return cls(
+            circle.centre, circle.axis, circle.radius, float(np.sqrt(np.mean(dist**2))) if len(x) else float("nan"),
+            float(dist.max()) if len(x) else float("nan"), out, xy_arc, len(x),
+        )  # fmt: skip
+
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON types (m, degrees)."""
         return {
