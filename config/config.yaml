@@ -24,3 +24,19 @@ trials:
     vertical: +y
     subject: {height: 1.76, mass: 75.0}
     truth: data/raw/steering_quarter_turn.truth.tsv
+    # The steering wheel: a circle fitted to the hand's path (docs/method.md#task-contact). The
+    # paper's grid holds no contact (task.contact none); the ablation below adds the rim as a
+    # constraint.
+    task: {wheel: fit}
+
+# Beyond the paper (docs/method.md#levers): besides the paper's 78 solves, min. torque change from
+# the linear guess at every rate with each lever alone and all three together, each with its own
+# marker fit and epsilon, under results/<trial>/variants/<variant>/.
+grid:
+  ablation:
+    objectives: [min_torque_change]
+    inits: [linear]
+    contact: [wheel]
+    weights: [sta]
+    marker_sets: {no_tip: [el_in, el_out, wr_th, wr_pi, hand]}
+    together: true

@@ -8,6 +8,27 @@ definitions:
   label:
     type: string
     minLength: 1
+  contact_axis:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, enum: [none, wheel]}
+  weights_axis:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, enum: [uniform, sta]}
+  marker_sets:
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9][A-Za-z0-9_]*$"}
+    additionalProperties:
+      type: [string, array]
+      if: {type: string}
+      then: {enum: [all]}
+      minItems: 1
+      uniqueItems: true
+      items: {type: string, minLength: 1}
   cleaning:
     type: object
     additionalProperties: false
@@ -209,9 +230,13 @@ properties:
               default: hand
             wheel:
               description: >
-                the circle: centre (m, lab), axis (any length) and radius (m); absent: a
-                least-squares circle fit of the marker's path over the window
-              type: object
+                the circle: centre (m, lab), axis (any length) and radius (m), or fit: a
+                least-squares circle fit of the marker's path over the window. Absent: a fit
+                when contact is wheel, else the trial has no wheel (the grid's contact lever
+                skips it)
+              type: [string, object]
+              if: {type: string}
+              then: {enum: [fit]}
               additionalProperties: false
               required: [centre, axis, radius]
               properties:
@@ -424,6 +449,18 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.0e-8
+      weights:
+        description: >
+          the markers' weights in the marker fit and eq. 5 of the trials' own grid
+          (docs/method.md#marker-weights): uniform (each marker's configured weight, 1 by default:
+          the paper), sta (each marker's weight from its residual variance in a uniform-weight
+          marker fit), or a mapping marker -> weight >= 0 (markers not named keep their weight)
+        type: [string, object]
+        if: {type: string}
+        then: {enum: [uniform, sta]}
+        minProperties: 1
+        additionalProperties: {type: number, minimum: 0}
+        default: uniform
     default: {}
   solver:
     description: the NLP solver and the budget of every solve
@@ -540,5 +577,48 @@ properties:
         uniqueItems: true
         items: {type: integer, minimum: 1}
         default: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]
+      contact:
+        description: >
+          lever axis crossed with the whole grid: the task contact values to solve (none, wheel);
+          absent: each trial's own task.contact only. Trials without a wheel skip wheel
+        $ref: "#/definitions/contact_axis"
+      weights:
+        description: >
+          lever axis crossed with the whole grid: the marker weightings to solve (uniform, sta);
+          absent: ocp.weights only
+        $ref: "#/definitions/weights_axis"
+      marker_sets:
+        description: >
+          lever axis crossed with the whole grid: named marker subsets (name -> the trial's
+          markers that enter the fits, or all), each with its own marker fit and epsilon;
+          absent: all of each trial's markers only
+        $ref: "#/definitions/marker_sets"
+      ablation:
+        description: >
+          a small ablation beside the grid (docs/method.md#levers): each lever value alone and,
+          with together, the first of each together, at these objectives x inits and every
+          rate. Absent: none
+        type: object
+        additionalProperties: false
+        properties:
+          objectives:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: string, enum: [feasible, min_torque, min_torque_change]}
+            default: [min_torque_change]
+          inits:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: string, enum: [constant, linear]}
+            default: [linear]
+          contact: {$ref: "#/definitions/contact_axis"}
+          weights: {$ref: "#/definitions/weights_axis"}
+          marker_sets: {$ref: "#/definitions/marker_sets"}
+          together:
+            description: also solve the first value of every lever together
+            type: boolean
+            default: true
     default: {}
 required: [trials]

@@ -212,6 +212,14 @@ ABSENT = {
     "forearm": ["F1", "F2", "F3"],
     "hand": ["H1", "H2", "H3"],
     "wheel": {"centre": [0.0, 0.84, -0.46], "axis": [0.0, 0.42, 0.91], "radius": 0.19},
+    "contact": ["none"],  # grid.contact
+    "weights": ["uniform"],  # grid.weights
+    "steering": ["el_in"],  # a marker set of grid.marker_sets or grid.ablation.marker_sets
+}
+# the object form of a key the shipped config writes as a string
+OBJECT_FORM = {
+    "wheel": ABSENT["wheel"],  # task.wheel: fit
+    "weights": {"el_in": 1.0},  # ocp.weights: uniform
 }
 
 
@@ -221,7 +229,9 @@ def set_path(config: dict, path: tuple, value) -> None:
         if isinstance(node, dict):
             child = node.setdefault(part, copy.deepcopy(ABSENT.get(part, {})))
             if isinstance(child, str) and isinstance(path[i + 1], str):  # a marker's short form
-                child = node[part] = {"label": child}
+                child = node[part] = (
+                    copy.deepcopy(OBJECT_FORM[part]) if part in OBJECT_FORM else {"label": child}
+                )
             if isinstance(child, list) and isinstance(path[i + 1], str):
                 # the object form of a list-or-object key (shoulder), its defaults written out
                 props = load_yaml(SCHEMA)["properties"]["trials"]["additionalProperties"]["properties"]
@@ -391,7 +401,11 @@ def _property_defaults(section: str) -> dict:
 
 def test_settings_built_from_the_schema_hold_its_defaults() -> None:
     ocp = OCPSettings.from_dict(schema_defaults("ocp"))
-    assert dataclasses.asdict(ocp) == _property_defaults("ocp")
+    # ocp.weights is a lever (armocap.ocp.levers), not a problem setting: every stats.json's
+    # "settings" stay the paper's
+    expected_ocp = _property_defaults("ocp")
+    assert expected_ocp.pop("weights") == "uniform"
+    assert dataclasses.asdict(ocp) == expected_ocp
     cleaning = CleaningSettings.default()
     expected = _property_defaults("cleaning")
     lowpass = _schema()["definitions"]["cleaning"]["properties"]["lowpass"]["properties"]

@@ -29,7 +29,7 @@ from armocap.ocp.guess import projected_guess
 from armocap.ocp.problem import build_problem
 from armocap.ocp.solver import run_solve
 from armocap.preprocess.cleaning import clean_trial
-from armocap.preprocess.task import fit_circle
+from armocap.preprocess.task import fit_circle, task_record
 from settings_util import ocp_settings, solver_settings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,7 +114,7 @@ def test_a_contact_solve_keeps_the_hand_point_on_the_circle(shipped, objective) 
     assert result.max_del_residual < 1e-8  # eq. 2 still holds: the torques absorb the contact's force
 
 
-def test_the_task_config_and_the_cleaning_summary() -> None:
+def test_the_task_config_and_the_task_record() -> None:
     from armocap.config import SCHEMA_PATH, load_yaml, validate_config
     from armocap.errors import ConfigError
 
@@ -123,8 +123,9 @@ def test_the_task_config_and_the_cleaning_summary() -> None:
     done = validate_config(cfg, SCHEMA_PATH)
     trial = TrialConfig.from_dict("steering", done["trials"]["steering"], ROOT)
     assert trial.task is not None and trial.task.marker == "hand" and trial.task.wheel is None
-    _, report = clean_trial(trial, CleaningSettings.from_dict(done["cleaning"]))
-    task = report.to_dict()["task"]
+    clean, report = clean_trial(trial, CleaningSettings.from_dict(done["cleaning"]))
+    assert "task" not in report.to_dict()  # the wheel is fitted after the arm, into task.json
+    task = task_record(trial, clean)
     assert task["marker"] == "hand" and task["circle"]["arc_deg"] > 85.0
     assert task["circle"]["rms_residual_m"] < 0.001  # the hand marker's artefact and noise
     bad = load_yaml(ROOT / "config" / "config.yaml")
@@ -132,5 +133,63 @@ def test_the_task_config_and_the_cleaning_summary() -> None:
     with pytest.raises(ConfigError) as err:
         validate_config(bad, SCHEMA_PATH)
     assert err.value.field == "trials.steering.task.marker"
-    none = validate_config(load_yaml(ROOT / "config" / "config.yaml"), SCHEMA_PATH)
+    shipped = validate_config(load_yaml(ROOT / "config" / "config.yaml"), SCHEMA_PATH)
+    task = TrialConfig.from_dict("steering", shipped["trials"]["steering"], ROOT).task
+    assert task is not None and task.contact == "none" and task.wheel is None  # wheel: fit
+    none = load_yaml(ROOT / "config" / "config.yaml")
+    del none["trials"]["steering"]["task"]
+    none = validate_config(none, SCHEMA_PATH)
     assert TrialConfig.from_dict("steering", none["trials"]["steering"], ROOT).task is None
+
+
+def test_the_contact_rows_keep_licq_and_eq_2_solvable_for_the_torques(shipped) -> None:
+    """LICQ at the contact marker fit's solution (docs/method.md#task-contact): the Jacobian of
+    every equality row (reparametrisation, eq. 2 and eq. 3, two contact rows per node) has full
+    row rank, its smallest singular value 100 times above the numerical rank tolerance; the
+    reason is structural, each node's contact rows moving with its own increment u_k through a
+    2 x 7 block of rank 2 (smallest singular value above 0.1 m); and the torque columns alone give
+    eq. 2's and eq. 3's rows full rank (B^T), so the contact leaves every torque determined."""
+    from armocap.ocp.solver import fit_weights
+
+    mech, model, mbar, ik = shipped
+    n = len(mbar) - 1
+    circle = fit_circle(mbar[:, mech.marker_names.index("hand")], max_residual=0.005, min_arc_deg=20.0)
+    settings, solver = ocp_settings(), solver_settings()
+    problem = build_problem(mech, n, "marker_fit", contact="hand")
+    guess = projected_guess(mech, model.q0, np.vstack([model.q0, ik.q[1:]]), u_bound=settings.u_bound)
+    result = run_solve(
+        mech, problem, q0=model.q0, mbar=mbar, rate=1, init="ik", guess=guess, epsilon=np.inf,
+        settings=settings, solver=solver, circle=circle,
+    )  # fmt: skip
+    assert result.status == "success"
+    lay = problem.layout
+    x = lay.pack_x(result.u, result.tau, result.q[1:])
+    w = fit_weights(mech, mbar, np.arange(n + 1))
+    p = lay.pack_p(model.q0, mbar, w, np.inf, circle=(circle.centre, circle.axis, circle.radius))
+    jac = np.asarray(problem.jac_g(x, p)[1].full())
+    assert jac.shape[0] == (36 + 7) * n + 2 * n
+    sv = np.linalg.svd(jac, compute_uv=False)
+    tolerance = sv.max() * max(jac.shape) * np.finfo(float).eps  # numpy's matrix_rank tolerance
+    assert sv.min() > 100 * tolerance  # full row rank: LICQ holds
+    hand = mech.marker_names.index("hand")
+    rows = np.asarray(mech.marker_matrix)[3 * hand : 3 * hand + 3]
+    zero = np.zeros(3)
+    for k in range(1, n + 1):  # d(contact rows at k) / d u_k, by central differences
+
+        def point(u, k=k):
+            return rows @ np.asarray(mech.reparametrise(u, result.q[k - 1], zero, zero)).ravel()
+
+        du = 1e-6 * np.eye(7)
+        dp = np.column_stack([(point(result.u[k - 1] + e) - point(result.u[k - 1] - e)) / 2e-6 for e in du])
+        radial = point(result.u[k - 1]) - circle.centre
+        radial -= (radial @ circle.axis) * circle.axis
+        block = np.vstack([circle.axis, radial / np.linalg.norm(radial)]) @ dp
+        assert np.linalg.svd(block, compute_uv=False)[-1] > 0.1, k
+    dyn = jac[: (36 + 7) * n][:, lay.tau_index().ravel()]
+    assert np.linalg.matrix_rank(dyn) == 7 * n  # eq. 2 and eq. 3 alone fix every torque
+
+
+def test_a_circle_fitted_in_the_wrong_unit_says_so() -> None:
+    points, _ = circle_points(40, 90.0, 0.0003)
+    with pytest.raises(DataError, match=r"is no hand wheel's: are the positions in the unit the file declares"):
+        fit_circle(1000.0 * points, max_residual=0.005, min_arc_deg=20.0)

@@ -244,7 +244,7 @@ def validate_config(
                 )
             seen[key] = marker
         task = trial["task"]
-        if task["contact"] != "none":
+        if has_wheel(trial):
             marker = task["marker"]
             if (
                 marker not in trial["markers"]
@@ -256,7 +256,7 @@ def validate_config(
                     file=file,
                     field=f"trials.{name}.task.marker",
                 )
-            if "wheel" in task and not np.linalg.norm(task["wheel"]["axis"]) > 0:
+            if isinstance(task.get("wheel"), Mapping) and not np.linalg.norm(task["wheel"]["axis"]) > 0:
                 raise ConfigError(
                     "task.wheel.axis must not be zero",
                     trial=name,
@@ -270,7 +270,38 @@ def validate_config(
                 file=file,
                 field=f"trials.{name}.personalise.from",
             )
+        _check_lever_markers(name, trial, config, file)
     return config
+
+
+def has_wheel(trial: Mapping[str, Any]) -> bool:
+    """Whether a validated trial entry has a wheel to hold: ``task.contact`` wheel, or a
+    ``task.wheel`` (configured, or ``fit``).  Only such trials get the contact lever."""
+    task = trial["task"]
+    return task["contact"] == "wheel" or "wheel" in task
+
+
+def _check_lever_markers(
+    name: str, trial: Mapping[str, Any], config: Mapping[str, Any], file: str | None
+) -> None:
+    """The markers that ``ocp.weights`` and ``grid.marker_sets`` name are the trial's model
+    markers (the ablation's marker sets may name others: a set that a trial lacks is skipped)."""
+    weights = config["ocp"]["weights"]
+    named: list[tuple[str, str]] = []
+    if isinstance(weights, Mapping):
+        named += [(m, f"ocp.weights.{m}") for m in weights]
+    for set_name, markers in (config["grid"].get("marker_sets") or {}).items():
+        if markers != "all":
+            named += [(m, f"grid.marker_sets.{set_name}") for m in markers]
+    for marker, field in named:
+        if marker not in trial["markers"]:
+            raise ConfigError(
+                f"'{marker}' is not a model marker of this trial (its markers: "
+                f"{', '.join(trial['markers'])})",
+                trial=name,
+                file=file,
+                field=field,
+            )
 
 
 def load_config(path: str | Path, schema_path: str | Path = SCHEMA_PATH) -> dict[str, Any]:
@@ -393,7 +424,8 @@ class TaskSpec:
     marker
         The hand marker held on the circle.
     wheel
-        (centre (3,), axis (3,), radius) from the config, or None for a circle fit.
+        (centre (3,), axis (3,), radius) from the config, or None for a circle fit (``wheel:
+        fit``, or no wheel given with contact wheel).
     max_residual, min_arc_deg
         The circle fit's bounds (m, degrees).
     """
@@ -410,7 +442,7 @@ class TaskSpec:
         w = d.get("wheel")
         wheel = (
             None
-            if w is None
+            if not isinstance(w, Mapping)
             else (tuple(map(float, w["centre"])), tuple(map(float, w["axis"])), float(w["radius"]))
         )
         return cls(
@@ -549,7 +581,7 @@ class TrialConfig:
                 ),
                 clusters={b: tuple(map(str, v)) for b, v in (d.get("clusters") or {}).items()} or None,
                 personalise_from=str(d["personalise"]["from"]),
-                task=TaskSpec.from_dict(d["task"]) if d["task"]["contact"] != "none" else None,
+                task=TaskSpec.from_dict(d["task"]) if has_wheel(d) else None,
                 shoulder=shoulder_labels(d["shoulder"]),
                 shoulder_spec=(
                     ShoulderSpec.from_dict(d["shoulder"]) if isinstance(d["shoulder"], Mapping) else None

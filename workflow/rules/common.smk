@@ -8,6 +8,7 @@ from armocap.config import merged_cleaning, validate_config
 from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash
+from armocap.pipeline.variants import BASE, plan
 from armocap.plots.plan import (
     GRID_FIGURES,
     TRAJECTORY_FIGURES,
@@ -22,6 +23,10 @@ except ConfigError as exc:
     raise WorkflowError(f"invalid configuration: {exc}") from None
 
 TRIALS = sorted(config["trials"])
+# Each trial's variants (the levers beyond the paper: grid.contact, grid.weights,
+# grid.marker_sets and grid.ablation) and their solves; the base is the trial's own grid.
+PLANS = plan(config)
+VARIANTS = sorted({v for p in PLANS.values() for v in p.variants})
 # The one software environment of every rule, for --sdm conda (the default install is pip).
 ARMOCAP_ENV = "../envs/armocap.yaml"
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
@@ -44,6 +49,7 @@ def one_of(names):
 
 wildcard_constraints:
     trial=one_of(TRIALS),
+    variant=one_of(VARIANTS) if VARIANTS else "(?!)",
     objective=one_of(GRID_OBJECTIVES),
     init=one_of(INITS),
     rate=r"[1-9][0-9]*",
@@ -150,6 +156,8 @@ def final_targets():
             targets += [f"results/{t}/figures/{name}.png" for name in TRUTH_FIGURES]
         if has_landmarks(t):
             targets.append(f"results/{t}/figures/clusters.png")
+        if has_ablation(t):
+            targets += [f"results/{t}/ablation/ablation.tsv", f"results/{t}/figures/ablation.png"]
     targets.append("results/summary.tsv")
     return targets
 
@@ -196,22 +204,44 @@ def solve_priority(wildcards):
     return int(wildcards.rate) + (100 if key in TRAJECTORY_FIGURE_KEYS else 0)
 
 
-def solve_dir(trial, objective, init, rate):
-    return f"results/{trial}/solves/{objective}/{init}/n{rate}"
+def variant_dir(trial, variant=BASE):
+    """Where a variant's marker fit and solves live: the trial's own results for the base."""
+    return f"results/{trial}" if variant == BASE else f"results/{trial}/variants/{variant}"
+
+
+def solve_dir(trial, objective, init, rate, variant=BASE):
+    return f"{variant_dir(trial, variant)}/solves/{objective}/{init}/n{rate}"
 
 
 def grid_keys():
     return [(o, i, n) for o in GRID["objectives"] for i in GRID["inits"] for n in GRID["rates"]]
 
 
+def variant_solves(trial):
+    """Every solve of the trial, (variant, objective, init, n): the base's grid first."""
+    return [(v, *k) for v, keys in PLANS[trial].solves.items() for k in keys]
+
+
+def lever_params(trial, variant=BASE):
+    """The levers of a variant, as the marker fit's and the solves' scripts take them."""
+    return PLANS[trial].levers(variant).to_dict()
+
+
+def custom_weights():
+    """ocp.weights' map (the custom weighting), or None."""
+    w = config["ocp"]["weights"]
+    return dict(w) if isinstance(w, dict) else None
+
+
 def metrics_inputs(wildcards):
     t = wildcards.trial
+    solves = variant_solves(t)
     inputs = {
         "clean": f"results/{t}/markers_clean.tsv",  # the <marker>_filled flags (held-out residual)
         "marker_fit": f"results/{t}/marker_fit/stats.json",
         "baseline": f"results/{t}/baseline/ik_spline.tsv",
-        "trajectories": [f"{solve_dir(t, *k)}/trajectory.tsv" for k in grid_keys()],
-        "stats": [f"{solve_dir(t, *k)}/stats.json" for k in grid_keys()],
+        "trajectories": [f"{solve_dir(t, o, i, n, v)}/trajectory.tsv" for v, o, i, n in solves],
+        "stats": [f"{solve_dir(t, o, i, n, v)}/stats.json" for v, o, i, n in solves],
     }
     truth = config["trials"][t].get("truth")
     if truth:
@@ -270,7 +300,18 @@ def grid_figure_outputs():
 
 
 def grid_targets(trial):
-    return [f"{solve_dir(trial, *k)}/stats.json" for k in grid_keys()]
+    return [f"{solve_dir(trial, o, i, n, v)}/stats.json" for v, o, i, n in variant_solves(trial)]
+
+
+def has_ablation(trial):
+    """Whether the trial has ablation variants (its ablation table, findings and figure)."""
+    return bool(PLANS[trial].ablation)
+
+
+def ablation_variants(trial):
+    """The ablation's variants of the trial: name -> levers and a reader's label."""
+    p = PLANS[trial]
+    return {v: {**p.levers(v).to_dict(), "label": p.label(v)} for v in p.ablation}
 
 
 def report_inputs():

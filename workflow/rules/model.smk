@@ -8,6 +8,13 @@ rule personalise:
         summary="results/{trial}/cleaning.json",
     output:
         model="results/{trial}/model.json",
+        task=report(
+            "results/{trial}/task.json",
+            caption="../../report/task.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "the wheel (task.json)"},
+        ),
     log:
         "results/{trial}/logs/personalise.log",
     benchmark:

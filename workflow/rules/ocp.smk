@@ -7,7 +7,7 @@ rule marker_fit:
         model="results/{trial}/model.json",
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
-        summary="results/{trial}/cleaning.json",
+        task="results/{trial}/task.json",
     output:
         trajectory="results/{trial}/marker_fit/trajectory.tsv",
         stats="results/{trial}/marker_fit/stats.json",
@@ -24,11 +24,32 @@ rule marker_fit:
     params:
         trial="{trial}",
         fit_filled=lambda w: trial_fit_filled(w.trial),
+        levers=lambda w: lever_params(w.trial),
+        custom_weights=custom_weights(),
         ocp=config["ocp"],
         solver=active_solver(),
         code=script_code("marker_fit"),
     script:
         "../scripts/marker_fit.py"
+
+
+use rule marker_fit as marker_fit_variant with:
+    # A variant's own marker fit (its levers: contact, weights, marker set) and so its epsilon.
+    output:
+        trajectory="results/{trial}/variants/{variant}/marker_fit/trajectory.tsv",
+        stats="results/{trial}/variants/{variant}/marker_fit/stats.json",
+    log:
+        "results/{trial}/logs/variants/{variant}/marker_fit.log",
+    benchmark:
+        "results/{trial}/benchmarks/variants/{variant}/marker_fit.tsv"
+    params:
+        trial="{trial}",
+        fit_filled=lambda w: trial_fit_filled(w.trial),
+        levers=lambda w: lever_params(w.trial, w.variant),
+        custom_weights=custom_weights(),
+        ocp=config["ocp"],
+        solver=active_solver(),
+        code=script_code("marker_fit"),
 
 
 rule solve:
@@ -37,7 +58,7 @@ rule solve:
         model="results/{trial}/model.json",
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
-        summary="results/{trial}/cleaning.json",
+        task="results/{trial}/task.json",
         marker_fit="results/{trial}/marker_fit/stats.json",
     output:
         trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
@@ -63,8 +84,33 @@ rule solve:
     params:
         trial="{trial}",
         fit_filled=lambda w: trial_fit_filled(w.trial),
+        levers=lambda w: lever_params(w.trial),
         ocp=config["ocp"],
         solver=active_solver(),
         code=script_code("solve"),
     script:
         "../scripts/solve.py"
+
+
+use rule solve as solve_variant with:
+    # One solve of a variant, against its own marker fit's epsilon and weights.
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+        task="results/{trial}/task.json",
+        marker_fit="results/{trial}/variants/{variant}/marker_fit/stats.json",
+    output:
+        trajectory="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
+        stats="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/stats.json",
+    log:
+        "results/{trial}/logs/variants/{variant}/solves/{objective}_{init}_n{rate}.log",
+    benchmark:
+        "results/{trial}/benchmarks/variants/{variant}/solves/{objective}_{init}_n{rate}.tsv"
+    params:
+        trial="{trial}",
+        fit_filled=lambda w: trial_fit_filled(w.trial),
+        levers=lambda w: lever_params(w.trial, w.variant),
+        ocp=config["ocp"],
+        solver=active_solver(),
+        code=script_code("solve"),

@@ -54,10 +54,59 @@ rule metrics:
         runtime=5,
     params:
         trial="{trial}",
-        grid=config["grid"],
+        rates=config["grid"]["rates"],
+        solves=lambda w: variant_solves(w.trial),
+        levers=lambda w: {v: lever_params(w.trial, v) for v in PLANS[w.trial].solves},
         code=script_code("metrics"),
     script:
         "../scripts/metrics.py"
+
+
+rule ablation:
+    """The levers against the paper's solve and IK + spline: a table, a figure, a finding per lever."""
+    input:
+        errors="results/{trial}/metrics/errors.tsv",
+    output:
+        table=report(
+            "results/{trial}/ablation/ablation.tsv",
+            caption="../../report/ablation_table.rst",
+            category="{trial}",
+            subcategory="6 Beyond the paper: the levers",
+            labels={"trial": "{trial}", "item": "ablation.tsv"},
+        ),
+        findings=report(
+            "results/{trial}/ablation/findings.tsv",
+            caption="../../report/ablation_findings.rst",
+            category="{trial}",
+            subcategory="6 Beyond the paper: the levers",
+            labels={"trial": "{trial}", "item": "findings per lever"},
+        ),
+        figure=report(
+            "results/{trial}/figures/ablation.png",
+            caption="../../report/ablation.rst",
+            category="{trial}",
+            subcategory="6 Beyond the paper: the levers",
+            labels={"trial": "{trial}", "item": "ablation figure"},
+        ),
+        figure_svg="results/{trial}/figures/ablation.svg",
+    log:
+        "results/{trial}/logs/ablation.log",
+    benchmark:
+        "results/{trial}/benchmarks/ablation.tsv"
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        trial="{trial}",
+        variants=lambda w: ablation_variants(w.trial),
+        objectives=config["grid"].get("ablation", {}).get("objectives", []),
+        inits=config["grid"].get("ablation", {}).get("inits", []),
+        code=script_code("ablation"),
+    script:
+        "../scripts/ablation.py"
 
 
 rule trajectory_figures:

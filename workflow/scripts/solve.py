@@ -1,23 +1,28 @@
-"""Rule solve: one DMOCC solve of the objective x initial guess x rate grid."""
+"""Rule solve (and solve_variant): one DMOCC solve of the objective x initial guess x rate grid."""
 
 from armocap.files import write_columns_atomic, write_json_atomic
+from armocap.ocp.levers import Levers
 from armocap.ocp.solver import OCPSettings, SolverSettings, summary_line
-from armocap.ocp.steps import load_trial_data, read_marker_fit, solve_step
+from armocap.ocp.steps import load_trial_data, marker_fit_weights, read_marker_fit, solve_step
 from armocap.pipeline.logs import step_log
 
 sm = snakemake
 w = sm.wildcards
+levers = Levers.from_dict(sm.params.levers)
+variant = getattr(w, "variant", "base")
 
-with step_log(sm.log[0], f"solve {sm.params.trial} {w.objective}/{w.init}/n{w.rate}") as log:
+with step_log(sm.log[0], f"solve {sm.params.trial} {variant} {w.objective}/{w.init}/n{w.rate}") as log:
     data = load_trial_data(
         sm.input.model,
         sm.input.clean,
         sm.input.ik,
         sm.params.trial,
         fit_filled=sm.params.fit_filled,
-        summary=sm.input.summary,
+        task_path=sm.input.task,
+        contact=levers.contact == "wheel",
     )
-    residual_per_node, _ = read_marker_fit(sm.input.marker_fit, sm.params.trial)
+    residual_per_node, fit = read_marker_fit(sm.input.marker_fit, sm.params.trial)
+    weights = marker_fit_weights(fit, data.mech.marker_names, trial=sm.params.trial, file=sm.input.marker_fit)
     table, stats, result = solve_step(
         data,
         residual_per_node,
@@ -27,6 +32,8 @@ with step_log(sm.log[0], f"solve {sm.params.trial} {w.objective}/{w.init}/n{w.ra
         settings=OCPSettings.from_dict(sm.params.ocp),
         solver=SolverSettings.from_dict(sm.params.solver),
         trial=sm.params.trial,
+        levers=levers,
+        weights=weights,
     )
     log.info(summary_line(result))
     write_columns_atomic(sm.output.trajectory, table)

@@ -8,10 +8,14 @@ from armocap.pipeline.logs import step_log
 sm = snakemake
 
 with step_log(sm.log[0], "summary"):
-    tables = [pd.read_csv(p, sep="\t") for p in sm.input]
-    write_tsv_atomic(
-        sm.output[0],
-        pd.concat(tables, ignore_index=True).sort_values(
-            ["trial", "objective", "init", "rate_n"], kind="stable"
-        ),
+    tables = []
+    for path in sm.input:
+        table = pd.read_csv(path, sep="\t")
+        # each trial's own grid first, then its variants in the order errors.tsv has them
+        order = {v: i for i, v in enumerate(dict.fromkeys(table.get("variant", pd.Series(["base"]))))}
+        table["_variant_order"] = table["variant"].map(order) if "variant" in table else 0
+        tables.append(table)
+    summary = pd.concat(tables, ignore_index=True).sort_values(
+        ["trial", "_variant_order", "objective", "init", "rate_n"], kind="stable"
     )
+    write_tsv_atomic(sm.output[0], summary.drop(columns="_variant_order"))

@@ -268,6 +268,36 @@ def grid_metrics(
     return errors, pd.DataFrame(evo)
 
 
+LEVER_COLUMNS: tuple[str, ...] = ("variant", "contact", "weights", "marker_set", "max_contact_violation")
+"""The columns ``errors.tsv`` has after ``k_max``: which variant of the trial's solves a row is
+(``base``: the trial's own settings, the paper's grid; docs/method.md#levers), its levers, and
+the largest distance of the grip point from the wheel's rim (m; NaN without a contact)."""
+
+
+def with_levers(
+    errors: pd.DataFrame, variant: str, levers: Mapping[str, Any], stats: Sequence[Any]
+) -> pd.DataFrame:
+    """``errors`` of one variant with the :data:`LEVER_COLUMNS` (``stats``: each row's stats
+    dict, or None for a baseline row)."""
+    out = errors.copy()
+    out["variant"] = variant
+    out["contact"] = levers["contact"]
+    out["weights"] = levers["weights"]
+    out["marker_set"] = levers["marker_set"]
+    out["max_contact_violation"] = [
+        np.nan if s is None else s.get("max_contact_violation", np.nan) for s in stats
+    ]
+    return out
+
+
+def base_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the trial's own grid (variant ``base``) of ``errors.tsv`` or ``timings.tsv``;
+    a table without a ``variant`` column is all base."""
+    if "variant" not in table.columns:
+        return table
+    return table[table["variant"] == "base"].reset_index(drop=True)
+
+
 TIMING_COLUMNS: tuple[str, ...] = ("build_s", "solve_s")
 """Wall-clock columns: they differ from run to run, so they live in ``timings.tsv``, not ``errors.tsv``."""
 
@@ -280,6 +310,7 @@ def split_timings(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     ``status``, ``iterations``, ``build_s`` and ``solve_s`` (s).
     """
     keys = ["trial", "objective", "init", "rate_n", "rate_hz", "status", "iterations"]
+    keys += ["variant"] if "variant" in table.columns else []
     return table.drop(columns=list(TIMING_COLUMNS)), table[keys + list(TIMING_COLUMNS)].copy()
 
 

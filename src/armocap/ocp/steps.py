@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,7 @@ from armocap.mechanics.dnsm import Mechanics, build_mechanics
 from armocap.model.arm import N_Q, ArmModel
 from armocap.names import GRID_OBJECTIVES, PAPER_EPSILON
 from armocap.ocp.guess import included_nodes, initial_guess, projected_guess
+from armocap.ocp.levers import Levers, lever_weights, set_mask, sta_weights
 from armocap.ocp.problem import build_problem, marker_residual_norms
 from armocap.ocp.solver import (
     OCPSettings,
@@ -99,13 +101,16 @@ def load_trial_data(
     trial: str,
     *,
     fit_filled: bool,
-    summary: str | Path | None = None,
+    task_path: str | Path | None = None,
+    contact: bool = False,
 ) -> TrialData:
     """Read the model, the clean markers and the IK poses, and build the mechanics at their h.
 
     ``fit_filled`` is ``cleaning.fit_filled``: false leaves the gap-filled samples out of
     ``mbar`` (NaN), true keeps them as measurements.  The markers are the model's, in its order,
     taken by name from the clean table (a model marker the table lacks is a DataError).
+    ``contact``: the solves hold the task's circle, read from ``task_path`` (``task.json``'s
+    ``task``, written by the rule personalise; a file without one is a DataError).
     """
     model = ArmModel.from_json(model_path)
     clean = read_clean_columns(str(clean_path))
@@ -147,18 +152,26 @@ def load_trial_data(
     except DataError as exc:
         raise exc.with_context(trial=trial, file=str(clean_path)) from None
     # h is rounded to 1e-9 s so that a recording's float time stamps give one reproducible step
-    contact = None
-    if summary is not None:  # the task contact's circle, from the cleaning summary
+    held = None
+    if contact:  # the task contact's circle, from task.json
         from armocap.preprocess.task import Circle
 
+        if task_path is None:
+            raise DataError("a task contact needs the task's circle (task.json)", trial=trial)
         try:
-            task = json.loads(Path(summary).read_text()).get("task")
+            task = json.loads(Path(task_path).read_text()).get("task")
         except (OSError, json.JSONDecodeError) as exc:
             raise DataError(
-                f"cannot read the cleaning summary: {exc}", trial=trial, file=str(summary)
+                f"cannot read the task's circle: {exc}", trial=trial, file=str(task_path)
             ) from exc
-        if task is not None:
-            contact = (str(task["marker"]), Circle.from_dict(task["circle"]))
+        if task is None:
+            raise DataError(
+                "the task file has no circle (the trial has no wheel: trials.<trial>.task.wheel)",
+                trial=trial,
+                file=str(task_path),
+                field="task",
+            )
+        held = (str(task["marker"]), Circle.from_dict(task["circle"]))
     return TrialData(
         model=model,
         mech=build_mechanics(model, round(h, 9)),
@@ -169,8 +182,24 @@ def load_trial_data(
         filled=filled,
         fit_filled=bool(fit_filled),
         source=str(clean_path),
-        contact=contact,
+        contact=held,
     )
+
+
+def with_weights(data: TrialData, weights: np.ndarray) -> TrialData:
+    """``data`` with the model markers' weights ``weights`` (m,): the mechanics rebuilt and the IK
+    poses that seed the guesses solved again with them (docs/method.md#levers), so that a marker
+    of weight 0 enters neither the fits nor the guesses.  The same weights return ``data``."""
+    w = np.asarray(weights, dtype=float)
+    if np.array_equal(w, data.mech.marker_weights):
+        return data
+    from armocap.mechanics.ik import solve_ik
+
+    markers = {n: replace(site, weight=float(wj)) for (n, site), wj in zip(data.model.markers.items(), w)}
+    model = replace(data.model, markers=markers)
+    mech = build_mechanics(model, data.mech.h)
+    ik = solve_ik(mech, data.mbar, q_start=model.q0, shoulder=data.shoulder)
+    return replace(data, model=model, mech=mech, ik_q=np.asarray(ik.q))
 
 
 def _check_rate(rate: int, n_steps: int, trial: str, file: str = "") -> None:
@@ -204,10 +233,8 @@ def _guess_stats(guess_max_abs_u_unbounded: float, settings: OCPSettings) -> dic
     }
 
 
-def marker_fit_step(
-    data: TrialData, *, settings: OCPSettings, solver: SolverSettings, trial: str
-) -> tuple[Columns, dict[str, Any], SolveResult]:
-    """Paper section 3.2.1 at the full rate, initialised with the IK poses; derives epsilon."""
+def _fit(data: TrialData, settings: OCPSettings, solver: SolverSettings) -> tuple[SolveResult, Any]:
+    """The full-rate marker fit of ``data`` from its IK poses: (result, guess)."""
     t0 = time.perf_counter()
     problem = build_problem(data.mech, data.n_steps, "marker_fit", contact=data.contact_marker)
     build_s = time.perf_counter() - t0
@@ -219,6 +246,67 @@ def marker_fit_step(
         data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=1, init="ik", guess=guess,
         epsilon=np.inf, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder, circle=data.circle,
     )  # fmt: skip
+    return result, guess
+
+
+def _lever_data(
+    data: TrialData,
+    levers: Levers,
+    *,
+    settings: OCPSettings,
+    solver: SolverSettings,
+    trial: str,
+    custom: Mapping[str, float] | None,
+) -> tuple[TrialData, dict[str, Any]]:
+    """``data`` under the levers' weighting and marker set, and what the stats record of it.
+
+    ``sta`` first fits the markers with uniform weights (same contact and marker set) and takes
+    the weights from that fit's residuals (:func:`armocap.ocp.levers.sta_weights`)."""
+    names = list(data.mech.marker_names)
+    record: dict[str, Any] = {"levers": levers.to_dict()}
+    sta = None
+    if levers.weights == "sta":
+        uniform = replace(levers, weights="uniform")
+        w_u = lever_weights(names, data.mech.marker_weights, uniform, trial=trial)
+        data_u = with_weights(data, w_u)
+        first, _ = _fit(data_u, settings, solver)
+        residuals = marker_residual_norms(data_u.mech, first.q, data_u.mbar)
+        sta, sd = sta_weights(residuals, set_mask(names, levers, trial=trial), trial=trial)
+        record["sta_fit"] = {
+            "status": first.status,
+            "return_status": first.return_status,
+            "iterations": first.iterations,
+            "residual_sd_mm": {
+                n: (None if not np.isfinite(v) else 1000 * float(v)) for n, v in zip(names, sd)
+            },
+        }
+    w = lever_weights(names, data.mech.marker_weights, levers, custom=custom, sta=sta, trial=trial)
+    record["marker_weights"] = dict(zip(names, map(float, w)))
+    return with_weights(data, w), record
+
+
+def marker_fit_step(
+    data: TrialData,
+    *,
+    settings: OCPSettings,
+    solver: SolverSettings,
+    trial: str,
+    levers: Levers | None = None,
+    custom_weights: Mapping[str, float] | None = None,
+) -> tuple[Columns, dict[str, Any], SolveResult]:
+    """Paper section 3.2.1 at the full rate, initialised with the IK poses; derives epsilon.
+
+    ``levers`` (docs/method.md#levers): its weighting and marker set set the markers' weights
+    (``custom_weights``: ``ocp.weights``' map), recorded in the stats (``levers``,
+    ``marker_weights``, and for ``sta`` the uniform fit it came from); the contact is ``data``'s.
+    None or the paper's levers leave the model's weights and add nothing to the stats.
+    """
+    lever_record: dict[str, Any] = {}
+    if levers is not None and not levers.is_paper:
+        data, lever_record = _lever_data(
+            data, levers, settings=settings, solver=solver, trial=trial, custom=custom_weights
+        )
+    result, guess = _fit(data, settings, solver)
     residuals = marker_residual_norms(data.mech, result.q, data.mbar)
     # r_k = sum_j w_j ||C_j q_k - mbar_kj||^2 over the measured markers: the fit's S per node
     per_node = np.nansum(data.mech.marker_weights * residuals**2, axis=1)
@@ -230,9 +318,29 @@ def marker_fit_step(
         "paper_epsilon": PAPER_EPSILON,
         "ik_max_pose_difference": float(np.abs(result.q - data.ik_q).max()),
         **_guess_stats(guess.max_abs_u_unbounded, settings),
+        **lever_record,
     }
     table, stats = _tables(data, result, extra)
     return table, stats, result
+
+
+def marker_fit_weights(
+    stats: Mapping[str, Any], names: Sequence[str], *, trial: str, file: str
+) -> np.ndarray | None:
+    """The marker weights a marker fit's stats recorded (``marker_weights``), in ``names``' order,
+    or None if it used the model's."""
+    recorded = stats.get("marker_weights")
+    if recorded is None:
+        return None
+    missing = [n for n in names if n not in recorded]
+    if missing:
+        raise DataError(
+            f"the marker fit's weights lack {', '.join(missing)}",
+            trial=trial,
+            file=file,
+            field="marker_weights",
+        )
+    return np.array([float(recorded[n]) for n in names])
 
 
 def read_marker_fit(stats_path: str | Path, trial: str) -> tuple[np.ndarray, dict[str, Any]]:
@@ -263,11 +371,24 @@ def solve_step(
     settings: OCPSettings,
     solver: SolverSettings,
     trial: str,
+    levers: Levers | None = None,
+    weights: np.ndarray | None = None,
 ) -> tuple[Columns, dict[str, Any], SolveResult]:
-    """One solve of the grid: ``objective`` with the ``init`` guess at measurement rate n."""
+    """One solve of the grid: ``objective`` with the ``init`` guess at measurement rate n.
+
+    ``weights`` (m,): the markers' weights of the marker fit that gave epsilon
+    (:func:`marker_fit_weights`), None for the model's; ``levers`` are recorded in the stats
+    unless they are the paper's.
+    """
     if objective not in GRID_OBJECTIVES:
         raise ConfigError(f"unknown objective {objective!r}", trial=trial, field="grid.objectives")
     _check_rate(rate, data.n_steps, trial, data.source)
+    lever_record: dict[str, Any] = {}
+    if levers is not None and not levers.is_paper:
+        lever_record["levers"] = levers.to_dict()
+    if weights is not None:
+        data = with_weights(data, weights)
+        lever_record["marker_weights"] = dict(zip(data.mech.marker_names, map(float, weights)))
     t0 = time.perf_counter()
     problem = build_problem(
         data.mech,
@@ -293,6 +414,7 @@ def solve_step(
         "epsilon_full_rate": full_rate_epsilon(residual_per_node, settings),
         "guess_max_projection_error": float(guess.projection_error.max()),
         **_guess_stats(guess.max_abs_u_unbounded, settings),
+        **lever_record,
     }
     table, stats = _tables(data, result, extra)
     return table, stats, result

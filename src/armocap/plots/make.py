@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from armocap.analysis.findings import paper_findings
+from armocap.analysis.metrics import base_rows
 from armocap.names import GRID_OBJECTIVES, MARKER_FIT
 from armocap.plots.paper import (
     has_orientation_truth,
@@ -78,9 +79,10 @@ def make_figures(
     """
     from armocap.files import write_tsv_atomic
 
-    errors = pd.read_csv(errors_path, sep="\t")
+    # the trial's own grid (the paper's figures); the variants are the ablation's
+    errors = base_rows(pd.read_csv(errors_path, sep="\t"))
     evolution = pd.read_csv(evolution_path, sep="\t")
-    timings = pd.read_csv(timings_path, sep="\t")
+    timings = base_rows(pd.read_csv(timings_path, sep="\t"))
     mid, low = figure_rates(rates)
     traj = {key: pd.read_csv(p, sep="\t") for key, p in trajectories.items()}
     figs = {
@@ -116,7 +118,7 @@ def make_truth_figures(
     ``orientation_errors`` needs the truth's segment rotations: with an older truth file (joint
     centres only) it is a figure that says so, so that the rule's outputs exist either way.
     """
-    errors = pd.read_csv(errors_path, sep="\t")
+    errors = base_rows(pd.read_csv(errors_path, sep="\t"))
     notes = []
 
     def orientation() -> plt.Figure:

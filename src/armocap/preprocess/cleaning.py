@@ -73,7 +73,6 @@ class CleaningReport:
     notes: list[str] = field(default_factory=list)
     shoulder: dict[str, Any] | None = None  # the shoulder's object form: mode, centre, a sphere fit
     clusters: dict[str, Any] | None = None  # landmarks carried by technical clusters (static trial)
-    task: dict[str, Any] | None = None  # the task contact's circle (trials.<trial>.task)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -107,7 +106,6 @@ class CleaningReport:
             # only for the object form of shoulder: the list form's summary is the paper pipeline's
             **({} if self.shoulder is None else {"shoulder": dict(self.shoulder)}),
             **({} if self.clusters is None else {"clusters": dict(self.clusters)}),
-            **({} if self.task is None else {"task": dict(self.task)}),
         }
 
     def lines(self) -> list[str]:
@@ -154,13 +152,6 @@ class CleaningReport:
                         f"{fit['n_frames_no_pose']} frames without a cluster pose"
                     )
                 out.append(line)
-        if self.task is not None:
-            c = self.task["circle"]
-            out.append(
-                f"task contact: {self.task['marker']} on a circle ({self.task['source']}): radius "
-                f"{1000 * c['radius_m']:.1f} mm, the path {1000 * c['rms_residual_m']:.2f} mm RMS from it, "
-                f"arc {c['arc_deg']:.1f} degrees"
-            )
         for body, c in (self.clusters or {}).items():
             if body == "static":
                 continue
@@ -682,23 +673,6 @@ def _carried_landmarks(
     return out, record, labels
 
 
-def _task_circle(trial: TrialConfig, path: np.ndarray) -> dict[str, Any]:
-    """The task contact's circle: the config's wheel, or the circle fit of the marker's path."""
-    from armocap.preprocess.task import Circle, fit_circle
-
-    task = trial.task
-    assert task is not None
-    if task.wheel is not None:
-        circle, source = Circle.given(*task.wheel, path), "config (task.wheel)"
-    else:
-        context = {"trial": trial.name, "file": trial.file, "field": f"trials.{trial.name}.task"}
-        circle = fit_circle(
-            path, max_residual=task.max_residual, min_arc_deg=task.min_arc_deg, context=context
-        )
-        source = f"a circle fit of {task.marker}'s path over the window"
-    return {"contact": task.contact, "marker": task.marker, "source": source, "circle": circle.to_dict()}
-
-
 def _mean_point(x: np.ndarray) -> list[float] | None:
     """The mean (m) of the finite rows of x (n, 3), None if there are none."""
     ok = np.isfinite(x).all(axis=1)
@@ -1036,10 +1010,6 @@ def clean_recording(
         np.linalg.norm(shoulder_centre - shoulder_centre.mean(axis=0), axis=1).max()
     )
     offset = np.asarray(trial.hand_offset, dtype=float)
-    if trial.task is not None:  # the circle the contact marker holds (the hand less its offset)
-        report.task = _task_circle(
-            trial, series[trial.task.marker][sl] - (offset if trial.task.marker == "hand" else 0.0)
-        )
     cols: dict[str, np.ndarray] = {"t": window_t}
     for name in order:
         x = series[name][sl] - (offset if name == "hand" else 0.0)

@@ -153,6 +153,11 @@ def _arc_deg(xy: np.ndarray, centre: np.ndarray) -> float:
     return float(np.degrees(2.0 * np.pi - gaps.max()))
 
 
+HAND_WHEEL_RADII = (0.05, 1.0)
+"""m: the radii a wheel turned by hand has (a steering wheel's is 0.15-0.25 m); a fitted circle
+outside them that also fits badly is named as a likely unit error."""
+
+
 def fit_circle(
     points: np.ndarray,
     *,
@@ -208,11 +213,59 @@ def fit_circle(
     rms = float(np.sqrt(np.mean(dist**2)))
     out = float(np.sqrt(np.mean(((x - centre) @ normal) ** 2)))
     if not rms <= max_residual:
+        unit = (
+            ""
+            if HAND_WHEEL_RADII[0] <= radius <= HAND_WHEEL_RADII[1]
+            else f"; a radius of {radius:.3g} m is no hand wheel's: are the positions in the unit the file declares?"
+        )
         raise DataError(
             f"the hand's path is not a circle: RMS distance {1000 * rms:.1f} mm from the best circle "
             f"(radius {radius:.3f} m; {1000 * out:.1f} mm out of its plane) exceeds "
             f"{1000 * max_residual:g} mm (task.max_residual): the hand does not hold the rim in this "
-            "window, or the marker slides; give the wheel in the config or choose another window",
+            f"window, or the marker slides; give the wheel in the config or choose another window{unit}",
             **ctx,
         )
     return Circle(centre, normal, float(radius), rms, float(dist.max()), out, arc, len(x))
+
+
+def task_record(trial: Any, clean: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The trial's wheel (``task.json``'s ``task``), None for a trial without one.
+
+    ``trial``: its :class:`armocap.config.TrialConfig`; ``clean``: the clean table (columns
+    ``<marker>_x, _y, _z`` over the window, the hand less its offset, short gaps filled).  The
+    circle is the config's ``task.wheel``, or the least-squares fit of the contact marker's path
+    (:func:`fit_circle`; an ill-posed or poor fit is a DataError naming the trial, the file and
+    ``trials.<trial>.task``).  Fitted after the arm is personalised, so that a recording in the
+    wrong unit is named as such by the arm's own checks first.
+    """
+    task = trial.task
+    if task is None:
+        return None
+    try:
+        path = np.column_stack([np.asarray(clean[f"{task.marker}_{ax}"], dtype=float) for ax in "xyz"])
+    except KeyError:
+        raise DataError(
+            f"the clean table has no marker {task.marker!r} (task.marker)",
+            trial=trial.name,
+            file=str(trial.file),
+            field=f"trials.{trial.name}.task.marker",
+        ) from None
+    if task.wheel is not None:
+        circle, source = Circle.given(*task.wheel, path), "config (task.wheel)"
+    else:
+        context = {"trial": trial.name, "file": str(trial.file), "field": f"trials.{trial.name}.task"}
+        circle = fit_circle(
+            path, max_residual=task.max_residual, min_arc_deg=task.min_arc_deg, context=context
+        )
+        source = f"a circle fit of {task.marker}'s path over the window"
+    return {"contact": task.contact, "marker": task.marker, "source": source, "circle": circle.to_dict()}
+
+
+def describe(record: Mapping[str, Any]) -> str:
+    """One log line of a :func:`task_record`."""
+    c = record["circle"]
+    return (
+        f"task: {record['marker']} on a circle ({record['source']}): radius {1000 * c['radius_m']:.1f} mm, "
+        f"the path {1000 * c['rms_residual_m']:.2f} mm RMS from it (largest {1000 * c['max_residual_m']:.2f} "
+        f"mm), arc {c['arc_deg']:.1f} degrees; contact in the trial's own grid: {record['contact']}"
+    )
