@@ -213,7 +213,7 @@ properties:
         task:
           description: >
             the task's contact (docs/method.md#task-contact): with contact wheel a hand marker's
-            model point stays on a circle (a steering wheel's rim) at every node of the marker
+            model point stays on a circle (its path on a steering wheel) at every node 1..N of the marker
             fit and of every grid solve, measured or not
           type: object
           additionalProperties: false

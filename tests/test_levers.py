@@ -75,11 +75,46 @@ def test_the_lever_axes_cross_the_whole_grid() -> None:
 
 def test_a_trial_without_a_wheel_or_the_markers_skips_those_levers() -> None:
     cfg = shipped_config()
-    del cfg["trials"]["steering"]["task"]
-    cfg["grid"]["ablation"]["marker_sets"] = {"cluster": ["RUA1", "RUA2", "RUA3"]}
-    p = plan(validate_config(cfg, SCHEMA))["steering"]
-    assert p.ablation == ["weights-sta"]  # no wheel, no such markers: nothing to do together
-    assert any("no wheel" in s for s in p.skipped) and any("RUA1" in s for s in p.skipped)
+    other = copy.deepcopy(cfg["trials"]["steering"])
+    del other["task"]  # no wheel
+    del other["markers"]["el_tip"]  # no olecranon marker
+    cfg["trials"]["five"] = other
+    cfg["grid"]["ablation"]["marker_sets"] = {"with_tip": ["el_tip", "wr_th", "wr_pi", "hand"]}
+    plans = plan(validate_config(cfg, SCHEMA))
+    assert plans["steering"].ablation == [
+        "contact-wheel",
+        "weights-sta",
+        "markers-with_tip",
+        "contact-wheel+weights-sta+markers-with_tip",
+    ]
+    assert plans["five"].ablation == ["weights-sta"]  # nothing else to do, alone or together
+    assert any("no wheel" in why for why in plans["five"].skipped)
+    assert any("has no el_tip" in why for why in plans["five"].skipped)
+    del cfg["trials"]["steering"]
+    with pytest.raises(ConfigError, match="contact wheel: no trial can take it"):
+        plan(validate_config(copy.deepcopy(cfg), SCHEMA))
+    cfg["grid"]["ablation"]["contact"] = ["none"]
+    with pytest.raises(ConfigError, match="marker set with_tip: no trial can take it") as err:
+        plan(validate_config(cfg, SCHEMA))
+    assert err.value.field == "grid.ablation.marker_sets"
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "words"),
+    [
+        (lambda g: g["ablation"].update(objectives=["min_torque"]) or g.update(objectives=["feasible"]),
+         "grid.ablation.objectives", "not in grid.objectives"),
+        (lambda g: g.update(marker_sets={"all": ["el_in", "hand"]}), "grid.marker_sets.all", "means all"),
+        (lambda g: g["ablation"].update(marker_sets={"a": ["hand", "el_in"], "b": ["el_in", "hand"]}),
+         "grid.ablation.marker_sets.b", "hold the same markers"),
+    ],
+)  # fmt: skip
+def test_ablation_and_marker_set_mistakes_are_config_errors(edit, field, words) -> None:
+    cfg = shipped_config()
+    edit(cfg["grid"])
+    with pytest.raises(ConfigError, match=words) as err:
+        validate_config(cfg, SCHEMA, file="config/config.yaml")
+    assert err.value.field == field
 
 
 def test_a_trial_whose_own_contact_is_the_wheel_has_it_in_its_base() -> None:
@@ -155,6 +190,8 @@ def test_lever_weights_apply_the_weighting_then_the_marker_set() -> None:
     assert lever_weights(names, model, no_tip).tolist() == [1.0, 1.0, 0.0, 1.0]
     sta = np.array([0.5, 0.25, 2.0, 1.25])
     assert lever_weights(names, model, Levers(weights="sta"), sta=sta).tolist() == sta.tolist()
+    configured_out = np.array([1.0, 0.0, 1.0, 1.0])  # el_out configured with weight 0: stays out
+    assert lever_weights(names, configured_out, Levers(weights="sta"), sta=sta).tolist() == [0.5, 0, 2, 1.25]
     with pytest.raises(DataError, match="not model markers"):
         lever_weights(names, model, Levers(weights="custom"), custom={"wrist": 1.0})
     with pytest.raises(DataError, match="weight 0"):
@@ -252,6 +289,7 @@ def test_the_sta_marker_fit_records_its_uniform_fit_and_weights(shipped_data) ->
     )
     assert stats["status"] == "success" and stats["sta_fit"]["status"] == "success"
     assert stats["levers"] == levers.to_dict() and stats["max_contact_violation"] < 1e-9
+    assert stats["contact_start_distance"] < 0.5e-3  # node 0, the first frame: within the fit's residual
     w = marker_fit_weights(stats, data.mech.marker_names, trial="steering", file="stats.json")
     assert w.mean() == pytest.approx(1.0, abs=1e-12)
     sd = np.array([stats["sta_fit"]["residual_sd_mm"][n] for n in data.mech.marker_names])
@@ -260,6 +298,9 @@ def test_the_sta_marker_fit_records_its_uniform_fit_and_weights(shipped_data) ->
     # eq. 5's epsilon is the weighted fit's own residual sum, (1 + slack) x
     assert stats["epsilon"] == pytest.approx((1 + stats["epsilon_slack"]) * sum(stats["residual_per_node"]))
     assert marker_fit_weights({}, data.mech.marker_names, trial="steering", file="x") is None
+    with pytest.raises(DataError, match="rerun the marker fit") as err:  # a fit of other levers
+        marker_fit_weights(stats, data.mech.marker_names, trial="steering", file="x", levers=Levers("wheel"))
+    assert err.value.field == "levers"
 
 
 def test_a_contact_needs_the_wheel_in_the_task_file(shipped_data, tmp_path) -> None:

@@ -191,5 +191,27 @@ def test_the_contact_rows_keep_licq_and_eq_2_solvable_for_the_torques(shipped) -
 
 def test_a_circle_fitted_in_the_wrong_unit_says_so() -> None:
     points, _ = circle_points(40, 90.0, 0.0003)
-    with pytest.raises(DataError, match=r"is no hand wheel's: are the positions in the unit the file declares"):
+    with pytest.raises(
+        DataError, match=r"is no hand wheel's: are the positions in the unit the file declares"
+    ):
         fit_circle(1000.0 * points, max_residual=0.005, min_arc_deg=20.0)
+
+
+def test_a_configured_wheel_far_from_the_markers_path_is_refused(shipped) -> None:
+    from armocap.preprocess.task import task_record
+
+    cfg = load_config(ROOT / "config" / "config.yaml")
+    rim = {"centre": [0.0, 0.84, -0.46], "axis": [0.0, 0.42, 0.91], "radius": 0.19}  # the rim itself
+    entry = {**cfg["trials"]["steering"], "task": {**cfg["trials"]["steering"]["task"], "wheel": rim}}
+    trial = TrialConfig.from_dict("steering", entry, ROOT)
+    clean, _ = clean_trial(trial, CleaningSettings.from_dict(cfg["cleaning"]))
+    with pytest.raises(DataError, match="not the rim's") as err:
+        task_record(trial, clean)  # the hand marker sits on the back of the hand, 6 cm off the rim
+    assert err.value.field == "trials.steering.task.wheel"
+    fitted = task_record(TrialConfig.from_dict("steering", cfg["trials"]["steering"], ROOT), clean)
+    c = fitted["circle"]
+    own = {"centre": c["centre_m"], "axis": c["axis"], "radius": c["radius_m"]}
+    entry["task"]["wheel"] = own
+    record = task_record(TrialConfig.from_dict("steering", entry, ROOT), clean)
+    assert record["source"] == "config (task.wheel)"
+    assert record["circle"]["rms_residual_m"] == pytest.approx(c["rms_residual_m"], rel=1e-9)

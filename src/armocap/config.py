@@ -271,7 +271,46 @@ def validate_config(
                 field=f"trials.{name}.personalise.from",
             )
         _check_lever_markers(name, trial, config, file)
+    _check_levers(config, file)
     return config
+
+
+def _check_levers(config: Mapping[str, Any], file: str | None) -> None:
+    """The ablation solves a subset of the grid's problems (its base solves are the paper's), and
+    a marker set named ``all`` is all of the markers; no two sets of one section are the same."""
+    grid = config["grid"]
+    ablation = grid.get("ablation")
+    if ablation:
+        for key in ("objectives", "inits"):
+            extra = [v for v in ablation[key] if v not in grid[key]]
+            if extra:
+                raise ConfigError(
+                    f"grid.ablation.{key} {extra} are not in grid.{key} {grid[key]}: the ablation "
+                    "compares its variants with the grid's own solves of the same problem",
+                    file=file,
+                    field=f"grid.ablation.{key}",
+                )
+    for where, sets in (
+        ("grid.marker_sets", grid.get("marker_sets")),
+        ("grid.ablation.marker_sets", (ablation or {}).get("marker_sets")),
+    ):
+        seen: dict[frozenset[str], str] = {}
+        for set_name, markers in (sets or {}).items():
+            if set_name == "all" and markers != "all":
+                raise ConfigError(
+                    "the marker set name 'all' means all of a trial's markers: write all: all, or name "
+                    "the subset otherwise",
+                    file=file,
+                    field=f"{where}.all",
+                )
+            key = frozenset(["all"] if markers == "all" else markers)
+            if key in seen:
+                raise ConfigError(
+                    f"marker sets {seen[key]} and {set_name} hold the same markers",
+                    file=file,
+                    field=f"{where}.{set_name}",
+                )
+            seen[key] = set_name
 
 
 def has_wheel(trial: Mapping[str, Any]) -> bool:

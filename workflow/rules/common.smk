@@ -3,8 +3,9 @@ import re
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
+from snakemake.logging import logger
 
-from armocap.config import merged_cleaning, validate_config
+from armocap.config import has_wheel, merged_cleaning, validate_config
 from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash
@@ -25,7 +26,13 @@ except ConfigError as exc:
 TRIALS = sorted(config["trials"])
 # Each trial's variants (the levers beyond the paper: grid.contact, grid.weights,
 # grid.marker_sets and grid.ablation) and their solves; the base is the trial's own grid.
-PLANS = plan(config)
+try:
+    PLANS = plan(config)
+except ConfigError as exc:
+    raise WorkflowError(f"invalid configuration: {exc}") from None
+for _trial, _plan in PLANS.items():
+    for _why in _plan.skipped:
+        logger.warning(f"levers: {_why}: skipped for trial '{_trial}'")
 VARIANTS = sorted({v for p in PLANS.values() for v in p.variants})
 # The one software environment of every rule, for --sdm conda (the default install is pip).
 ARMOCAP_ENV = "../envs/armocap.yaml"
@@ -156,6 +163,8 @@ def final_targets():
             targets += [f"results/{t}/figures/{name}.png" for name in TRUTH_FIGURES]
         if has_landmarks(t):
             targets.append(f"results/{t}/figures/clusters.png")
+        if has_wheel(config["trials"][t]):
+            targets.append(f"results/{t}/task.json")
         if has_ablation(t):
             targets += [f"results/{t}/ablation/ablation.tsv", f"results/{t}/figures/ablation.png"]
     targets.append("results/summary.tsv")
@@ -225,6 +234,15 @@ def variant_solves(trial):
 def lever_params(trial, variant=BASE):
     """The levers of a variant, as the marker fit's and the solves' scripts take them."""
     return PLANS[trial].levers(variant).to_dict()
+
+
+def task_input(wildcards):
+    """task.json (the wheel) for a marker fit or solve whose levers hold the contact, else none:
+    the paper's solves do not wait for, or rerun with, the wheel."""
+    variant = getattr(wildcards, "variant", BASE)
+    if PLANS[wildcards.trial].levers(variant).contact == "wheel":
+        return [f"results/{wildcards.trial}/task.json"]
+    return []
 
 
 def custom_weights():

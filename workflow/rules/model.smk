@@ -8,13 +8,6 @@ rule personalise:
         summary="results/{trial}/cleaning.json",
     output:
         model="results/{trial}/model.json",
-        task=report(
-            "results/{trial}/task.json",
-            caption="../../report/task.rst",
-            category="{trial}",
-            subcategory="2 Model and mechanics checks",
-            labels={"trial": "{trial}", "item": "the wheel (task.json)"},
-        ),
     log:
         "results/{trial}/logs/personalise.log",
     benchmark:
@@ -31,6 +24,36 @@ rule personalise:
         code=script_code("personalise"),
     script:
         "../scripts/personalise.py"
+
+
+rule task:
+    """The task's wheel: the configured circle, or a circle fit of the hand's path: task.json."""
+    input:
+        clean="results/{trial}/markers_clean.tsv",
+    output:
+        task=report(
+            "results/{trial}/task.json",
+            caption="../../report/task.rst",
+            category="{trial}",
+            subcategory="2 Model and mechanics checks",
+            labels={"trial": "{trial}", "item": "the wheel (task.json)"},
+        ),
+    log:
+        "results/{trial}/logs/task.log",
+    benchmark:
+        "results/{trial}/benchmarks/task.tsv"
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        trial="{trial}",
+        entry=lambda w: trial_entry(w.trial),
+        code=script_code("task"),
+    script:
+        "../scripts/task.py"
 
 
 rule ik:

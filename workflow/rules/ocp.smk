@@ -7,7 +7,7 @@ rule marker_fit:
         model="results/{trial}/model.json",
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
-        task="results/{trial}/task.json",
+        task=lambda w: task_input(w),
     output:
         trajectory="results/{trial}/marker_fit/trajectory.tsv",
         stats="results/{trial}/marker_fit/stats.json",
@@ -58,7 +58,7 @@ rule solve:
         model="results/{trial}/model.json",
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
-        task="results/{trial}/task.json",
+        task=lambda w: task_input(w),
         marker_fit="results/{trial}/marker_fit/stats.json",
     output:
         trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
@@ -98,7 +98,7 @@ use rule solve as solve_variant with:
         model="results/{trial}/model.json",
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
-        task="results/{trial}/task.json",
+        task=lambda w: task_input(w),
         marker_fit="results/{trial}/variants/{variant}/marker_fit/stats.json",
     output:
         trajectory="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/trajectory.tsv",

@@ -18,7 +18,7 @@ with step_log(sm.log[0], f"marker_fit {sm.params.trial} {variant}") as log:
         sm.input.ik,
         sm.params.trial,
         fit_filled=sm.params.fit_filled,
-        task_path=sm.input.task,
+        task_path=sm.input.task[0] if sm.input.task else None,
         contact=levers.contact == "wheel",
     )
     table, stats, result = marker_fit_step(

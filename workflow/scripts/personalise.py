@@ -1,15 +1,12 @@
-"""Rule personalise: build the personalised arm from the first clean frame and write model.json;
-then the task's wheel (a circle fit of the hand's path, or the configured one): task.json."""
+"""Rule personalise: build the personalised arm from the first clean frame and write model.json."""
 
 import json
 from pathlib import Path
 
 from armocap.config import TrialConfig
-from armocap.files import write_json_atomic
 from armocap.io.tables import read_clean
 from armocap.model.personalise import personalise
 from armocap.pipeline.logs import step_log
-from armocap.preprocess.task import describe, task_record
 
 sm = snakemake
 
@@ -47,8 +44,4 @@ with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
             1000 * model.info["shoulder_motion_max_m"],
             "none" if trial.shoulder_max_motion is None else f"{1000 * trial.shoulder_max_motion:.0f} mm",
         )
-    # the wheel after the arm: a recording in the wrong unit is named by the arm's checks first
-    task = task_record(trial, clean)
-    log.info(describe(task) if task else "task: the trial has no wheel (trials.<trial>.task.wheel)")
     model.to_json(sm.output.model)
-    write_json_atomic(sm.output.task, {"trial": sm.params.trial, "task": task})

@@ -18,11 +18,13 @@ with step_log(sm.log[0], f"solve {sm.params.trial} {variant} {w.objective}/{w.in
         sm.input.ik,
         sm.params.trial,
         fit_filled=sm.params.fit_filled,
-        task_path=sm.input.task,
+        task_path=sm.input.task[0] if sm.input.task else None,
         contact=levers.contact == "wheel",
     )
     residual_per_node, fit = read_marker_fit(sm.input.marker_fit, sm.params.trial)
-    weights = marker_fit_weights(fit, data.mech.marker_names, trial=sm.params.trial, file=sm.input.marker_fit)
+    weights = marker_fit_weights(
+        fit, data.mech.marker_names, trial=sm.params.trial, file=sm.input.marker_fit, levers=levers
+    )
     table, stats, result = solve_step(
         data,
         residual_per_node,

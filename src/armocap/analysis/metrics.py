@@ -280,10 +280,12 @@ def with_levers(
     """``errors`` of one variant with the :data:`LEVER_COLUMNS` (``stats``: each row's stats
     dict, or None for a baseline row)."""
     out = errors.copy()
+    baseline = (out["objective"] == BASELINE).to_numpy() if "objective" in out else np.zeros(len(out), bool)
     out["variant"] = variant
-    out["contact"] = levers["contact"]
-    out["weights"] = levers["weights"]
-    out["marker_set"] = levers["marker_set"]
+    # the IK + spline baseline: the IK of every marker with its configured weight, no contact
+    out["contact"] = np.where(baseline, "none", levers["contact"])
+    out["weights"] = np.where(baseline, "uniform", levers["weights"])
+    out["marker_set"] = np.where(baseline, "all", levers["marker_set"])
     out["max_contact_violation"] = [
         np.nan if s is None else s.get("max_contact_violation", np.nan) for s in stats
     ]

@@ -130,12 +130,15 @@ def set_mask(names: Sequence[str], levers: Levers, *, trial: str = "") -> np.nda
     return np.array([n in levers.markers for n in names], dtype=bool)
 
 
-def sta_weights(residuals: np.ndarray, mask: np.ndarray, *, trial: str = "") -> tuple[np.ndarray, np.ndarray]:
+def sta_weights(
+    residuals: np.ndarray, mask: np.ndarray, *, names: Sequence[str] | None = None, trial: str = ""
+) -> tuple[np.ndarray, np.ndarray]:
     """The ``sta`` weights (module docstring) and each marker's residual SD per coordinate (m).
 
     ``residuals`` (N+1, m): a uniform-weight marker fit's residual norms, NaN where a marker is
-    not measured; ``mask`` (m,): the markers in the fit.  Markers outside it get weight 0 and SD
-    NaN.  A marker of the set without a measured sample, or with a zero residual, is a DataError.
+    not measured; ``mask`` (m,): the markers in the fit (in the marker set, of configured weight
+    > 0).  Markers outside it get weight 0 and SD NaN.  A marker of the set without a measured
+    sample, or with a zero residual, is a DataError naming it (``names``).
     """
     r = np.asarray(residuals, dtype=float)
     mask = np.asarray(mask, dtype=bool)
@@ -143,8 +146,9 @@ def sta_weights(residuals: np.ndarray, mask: np.ndarray, *, trial: str = "") -> 
     for j in np.flatnonzero(mask):
         rj = r[:, j][np.isfinite(r[:, j])]
         if rj.size == 0 or not np.any(rj > 0):
+            name = names[j] if names is not None else str(j)
             raise DataError(
-                f"marker {j} of the set has no measured sample with a residual in the uniform marker "
+                f"marker {name} has no measured sample with a residual in the uniform marker "
                 "fit, so its residual variance (the sta weight) is undefined",
                 trial=trial or None,
                 field="ocp.weights",
@@ -164,8 +168,8 @@ def lever_weights(
     trial: str = "",
 ) -> np.ndarray:
     """Each model marker's weight under ``levers``: the weighting (``uniform``: the model's;
-    ``custom``: ``custom`` for the markers it names, the model's for the rest; ``sta``: ``sta``),
-    then 0 outside the marker set."""
+    ``custom``: ``custom`` for the markers it names, the model's for the rest; ``sta``: ``sta``
+    for the markers of model weight > 0), then 0 outside the marker set."""
     w = np.asarray(model_weights, dtype=float).copy()
     if levers.weights == "custom":
         if custom is None:
@@ -181,7 +185,7 @@ def lever_weights(
     elif levers.weights == "sta":
         if sta is None:
             raise DataError("sta weights need the uniform marker fit's weights", trial=trial or None)
-        w = np.asarray(sta, dtype=float).copy()
+        w = np.where(w > 0, np.asarray(sta, dtype=float), 0.0)  # a marker configured 0 stays out
     mask = set_mask(names, levers, trial=trial)
     w[~mask] = 0.0
     if not np.any(w > 0):

@@ -40,10 +40,10 @@ from armocap.model.arm import N_DOF, N_Q
 from armocap.names import GRID_OBJECTIVES, MODEL_MARKERS, OBJECTIVES
 
 N_MARKERS = len(MODEL_MARKERS)
-N_CIRCLE = 7
-"""Parameters of a contact circle: centre (3), unit axis (3), radius (1)."""
 """The paper's six markers: the default of :attr:`Layout.n_markers` (a problem's own count is
 ``len(mech.marker_names)``)."""
+N_CIRCLE = 7
+"""Parameters of a contact circle: centre (3), unit axis (3), radius (1)."""
 
 
 @dataclass(frozen=True)

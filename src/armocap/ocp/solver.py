@@ -439,7 +439,8 @@ def run_solve(
         and (max_contact is None or max_contact <= settings.check_tolerance)
     )
     if success and not ok:
-        return_status += " (failed the re-check of constraints, eq. 2 or eq. 5)"
+        contact = "" if max_contact is None else " or the task contact"
+        return_status += f" (failed the re-check of constraints, eq. 2 or eq. 5{contact})"
     return SolveResult(
         objective_name=problem.objective,
         init=init,

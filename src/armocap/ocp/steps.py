@@ -220,6 +220,10 @@ def _tables(data: TrialData, result: SolveResult, extra: dict[str, Any]) -> tupl
     if data.contact is not None:  # the task contact: which marker, and its distance from the circle
         extra["contact_marker"] = data.contact_marker
         extra["max_contact_violation"] = result.max_contact_violation
+        # node 0 is the personalised pose, held by no contact row: how far its point is off
+        j = data.mech.marker_names.index(data.contact_marker)
+        start = (data.mech.marker_matrix @ data.model.q0).reshape(-1, 3)[j]
+        extra["contact_start_distance"] = float(data.circle.distances(start[None, :])[0])
     stats = stats_dict(result, data.mbar, residuals, measured=data.measured, extra=extra)
     return table, stats
 
@@ -270,8 +274,15 @@ def _lever_data(
         w_u = lever_weights(names, data.mech.marker_weights, uniform, trial=trial)
         data_u = with_weights(data, w_u)
         first, _ = _fit(data_u, settings, solver)
+        if first.status != "success":
+            raise DataError(
+                f"the uniform marker fit that gives the sta weights failed ({first.return_status})",
+                trial=trial,
+                field="sta_fit",
+            )
         residuals = marker_residual_norms(data_u.mech, first.q, data_u.mbar)
-        sta, sd = sta_weights(residuals, set_mask(names, levers, trial=trial), trial=trial)
+        mask = set_mask(names, levers, trial=trial) & (data.mech.marker_weights > 0)
+        sta, sd = sta_weights(residuals, mask, names=names, trial=trial)
         record["sta_fit"] = {
             "status": first.status,
             "return_status": first.return_status,
@@ -325,10 +336,23 @@ def marker_fit_step(
 
 
 def marker_fit_weights(
-    stats: Mapping[str, Any], names: Sequence[str], *, trial: str, file: str
+    stats: Mapping[str, Any], names: Sequence[str], *, trial: str, file: str, levers: Levers | None = None
 ) -> np.ndarray | None:
     """The marker weights a marker fit's stats recorded (``marker_weights``), in ``names``' order,
-    or None if it used the model's."""
+    or None if it used the model's.  With ``levers``: the fit must have been made with them (a
+    variant's directory is named against its trial's base, so a config edit can change what a
+    name means; a stale fit is a DataError)."""
+    if levers is not None:
+        made = stats.get("levers")
+        wanted = None if levers.is_paper else levers.to_dict()
+        if made != wanted:
+            raise DataError(
+                f"the marker fit was made with the levers {made}, this solve has {wanted}: rerun the "
+                "marker fit (snakemake --forcerun marker_fit_variant)",
+                trial=trial,
+                file=file,
+                field="levers",
+            )
     recorded = stats.get("marker_weights")
     if recorded is None:
         return None

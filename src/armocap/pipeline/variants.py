@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from armocap.config import has_wheel
+from armocap.errors import ConfigError
 from armocap.ocp.levers import ALL_MARKERS, Levers
 
 BASE = "base"
@@ -149,8 +150,8 @@ def plan_trial(name: str, trial: Mapping[str, Any], config: Mapping[str, Any]) -
     ablation: list[str] = []
     ab = grid.get("ablation")
     if ab:
+        # a subset of the paper's grid (validate_config): the base has these solves already
         keys = [(o, i, int(n)) for o in ab["objectives"] for i in ab["inits"] for n in grid["rates"]]
-        add(base, keys)  # the base at the ablation's objectives, should the grid not have them
         alone = (
             [_with(base, contact=c) for c in contacts(ab.get("contact") or []) if c != base.contact]
             + [_with(base, weights=w) for w in ab.get("weights") or [] if w != base.weights]
@@ -180,5 +181,32 @@ def plan_trial(name: str, trial: Mapping[str, Any], config: Mapping[str, Any]) -
 
 
 def plan(config: Mapping[str, Any]) -> dict[str, TrialPlan]:
-    """Every trial's plan (a validated config)."""
-    return {name: plan_trial(name, trial, config) for name, trial in sorted(config["trials"].items())}
+    """Every trial's plan (a validated config).  A lever value that no trial can take (the wheel
+    where no trial has one, an ablation marker set whose markers no trial has) is a ConfigError:
+    nothing of it would run, and nothing would say so."""
+    plans = {name: plan_trial(name, trial, config) for name, trial in sorted(config["trials"].items())}
+    ab = config["grid"].get("ablation") or {}
+    wanted = (
+        [("contact", "wheel", "contact wheel", "task.wheel")]
+        if "wheel" in (list(config["grid"].get("contact") or []) + list(ab.get("contact") or []))
+        else []
+    )
+    wanted += [
+        ("marker_set", m, f"marker set {m}", "markers")
+        for m in (ab.get("marker_sets") or {})
+        if m != ALL_MARKERS
+    ]
+    for lever, value, what, field in wanted:
+        taken = any(getattr(p.levers(v), lever) == value for p in plans.values() for v in (BASE, *p.variants))
+        if not taken:
+            where = (
+                "grid.ablation.marker_sets"
+                if lever == "marker_set"
+                else "grid.contact / grid.ablation.contact"
+            )
+            raise ConfigError(
+                f"{what}: no trial can take it ({'; '.join(s for p in plans.values() for s in p.skipped)}); "
+                f"give a trial its {field}, or drop it from {where}",
+                field=where,
+            )
+    return plans

@@ -252,6 +252,16 @@ def task_record(trial: Any, clean: Mapping[str, Any]) -> dict[str, Any] | None:
         ) from None
     if task.wheel is not None:
         circle, source = Circle.given(*task.wheel, path), "config (task.wheel)"
+        if not circle.rms_residual <= task.max_residual:
+            raise DataError(
+                f"the {task.marker} marker's path is {1000 * circle.rms_residual:.1f} mm RMS from the "
+                f"configured circle (largest {1000 * circle.max_residual:.1f} mm), more than "
+                f"{1000 * task.max_residual:g} mm (task.max_residual): task.wheel is the circle of the "
+                f"marker's own point (the hand less hand_offset), not the rim's; or leave it out for a fit",
+                trial=trial.name,
+                file=str(trial.file),
+                field=f"trials.{trial.name}.task.wheel",
+            )
     else:
         context = {"trial": trial.name, "file": str(trial.file), "field": f"trials.{trial.name}.task"}
         circle = fit_circle(
