@@ -597,8 +597,8 @@ properties:
         description: >
           a small ablation beside the grid (docs/method.md#levers): each lever value alone and,
           with together, the first of each together, at these objectives x inits and every
-          rate. Absent: none
-        type: object
+          rate. Absent or null: none (null switches off an ablation an earlier config file asks for)
+        type: [object, "null"]
         additionalProperties: false
         properties:
           objectives:

@@ -175,7 +175,8 @@ def test_the_workflow_plans_the_animation_only_with_its_solve(tmp_path: Path) ->
     plan = snakemake(project, "-n", "--quiet", "rules")
     assert plan.returncode == 0, (plan.stdout + plan.stderr)[-3000:]
     assert "\nanimation " in plan.stdout, plan.stdout
-    edit_config(project, lambda c: c.setdefault("grid", {}).update(objectives=["feasible"]))
+    # the ablation (min torque change) must be part of the grid: it goes with it
+    edit_config(project, lambda c: c.setdefault("grid", {}).update(objectives=["feasible"], ablation=None))
     plan = snakemake(project, "-n", "--quiet", "rules")
     assert plan.returncode == 0, (plan.stdout + plan.stderr)[-3000:]
     assert "animation" not in plan.stdout, plan.stdout

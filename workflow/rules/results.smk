@@ -102,8 +102,8 @@ rule ablation:
     params:
         trial="{trial}",
         variants=lambda w: ablation_variants(w.trial),
-        objectives=config["grid"].get("ablation", {}).get("objectives", []),
-        inits=config["grid"].get("ablation", {}).get("inits", []),
+        objectives=(config["grid"].get("ablation") or {}).get("objectives", []),
+        inits=(config["grid"].get("ablation") or {}).get("inits", []),
         code=script_code("ablation"),
     script:
         "../scripts/ablation.py"
