@@ -4,7 +4,7 @@ epsilon it implies, under the variant's levers."""
 from armocap.files import write_columns_atomic, write_json_atomic
 from armocap.ocp.levers import Levers
 from armocap.ocp.solver import OCPSettings, SolverSettings, summary_line
-from armocap.ocp.steps import load_trial_data, marker_fit_step
+from armocap.ocp.steps import marker_fit_step, rule_trial_data
 from armocap.pipeline.logs import step_log
 
 sm = snakemake
@@ -12,15 +12,7 @@ levers = Levers.from_dict(sm.params.levers)
 variant = getattr(sm.wildcards, "variant", "base")
 
 with step_log(sm.log[0], f"marker_fit {sm.params.trial} {variant}") as log:
-    data = load_trial_data(
-        sm.input.model,
-        sm.input.clean,
-        sm.input.ik,
-        sm.params.trial,
-        fit_filled=sm.params.fit_filled,
-        task_path=sm.input.task[0] if sm.input.task else None,
-        contact=levers.contact == "wheel",
-    )
+    data = rule_trial_data(sm.input, sm.params, levers)
     table, stats, result = marker_fit_step(
         data,
         settings=OCPSettings.from_dict(sm.params.ocp),

@@ -3,7 +3,7 @@
 from armocap.files import write_columns_atomic, write_json_atomic
 from armocap.ocp.levers import Levers
 from armocap.ocp.solver import OCPSettings, SolverSettings, summary_line
-from armocap.ocp.steps import load_trial_data, marker_fit_weights, read_marker_fit, solve_step
+from armocap.ocp.steps import marker_fit_weights, read_marker_fit, rule_trial_data, solve_step
 from armocap.pipeline.logs import step_log
 
 sm = snakemake
@@ -12,15 +12,7 @@ levers = Levers.from_dict(sm.params.levers)
 variant = getattr(w, "variant", "base")
 
 with step_log(sm.log[0], f"solve {sm.params.trial} {variant} {w.objective}/{w.init}/n{w.rate}") as log:
-    data = load_trial_data(
-        sm.input.model,
-        sm.input.clean,
-        sm.input.ik,
-        sm.params.trial,
-        fit_filled=sm.params.fit_filled,
-        task_path=sm.input.task[0] if sm.input.task else None,
-        contact=levers.contact == "wheel",
-    )
+    data = rule_trial_data(sm.input, sm.params, levers)
     residual_per_node, fit = read_marker_fit(sm.input.marker_fit, sm.params.trial)
     weights = marker_fit_weights(
         fit, data.mech.marker_names, trial=sm.params.trial, file=sm.input.marker_fit, levers=levers

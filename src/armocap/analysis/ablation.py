@@ -104,16 +104,13 @@ ERRORS_REQUIRED: tuple[str, ...] = (
 LEVERS: tuple[str, ...] = ("contact", "weights", "marker_set")
 """The lever columns, copied from errors.tsv (from the variant's settings where it lacks them)."""
 
-TABLE_REQUIRED: tuple[str, ...] = (
-    "trial",
-    "method",
-    "variant",
-    "objective",
-    "init",
-    "rate_n",
-    "rate_hz",
-    "status",
-)
+ROW_KEYS: tuple[str, ...] = ("trial", "method", "variant", "objective", "init")
+"""The leading columns of an ablation-table row: what it is."""
+
+RATE_KEYS: tuple[str, ...] = ("rate_n", "rate_hz", "status")
+"""The columns after the levers: the rate and the solve's status."""
+
+TABLE_REQUIRED: tuple[str, ...] = (*ROW_KEYS, *RATE_KEYS)
 """The ablation-table columns :func:`ablation_findings` needs (besides the measures)."""
 
 FINDINGS_COLUMNS: tuple[str, ...] = (
@@ -274,15 +271,9 @@ def ablation_table(
                 ref = index.get((trial, BASE, o, i, n)) if variant != BASE else None
                 out.append(_row(row, method, variant, measures, ref, is_variant=variant != BASE))
     columns = [
-        "trial",
-        "method",
-        "variant",
-        "objective",
-        "init",
+        *ROW_KEYS,
         *LEVERS,
-        "rate_n",
-        "rate_hz",
-        "status",
+        *RATE_KEYS,
         *measures,
         "max_contact_violation",
         *(f"{m}{CHANGE_SUFFIX}" for m in measures),

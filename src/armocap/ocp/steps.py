@@ -197,9 +197,24 @@ def with_weights(data: TrialData, weights: np.ndarray) -> TrialData:
 
     markers = {n: replace(site, weight=float(wj)) for (n, site), wj in zip(data.model.markers.items(), w)}
     model = replace(data.model, markers=markers)
-    mech = build_mechanics(model, data.mech.h)
+    # the weights enter no Function of the mechanics (they are the NLP's parameters): no rebuild
+    mech = replace(data.mech, marker_weights=model.marker_weights)
     ik = solve_ik(mech, data.mbar, q_start=model.q0, shoulder=data.shoulder)
     return replace(data, model=model, mech=mech, ik_q=np.asarray(ik.q))
+
+
+def rule_trial_data(inputs: Any, params: Any, levers: Levers) -> TrialData:
+    """:func:`load_trial_data` from a marker fit's or a solve's Snakemake ``input`` (model, clean,
+    ik, and task: the wheel's file, or none) and ``params`` (trial, fit_filled), under ``levers``."""
+    return load_trial_data(
+        inputs.model,
+        inputs.clean,
+        inputs.ik,
+        params.trial,
+        fit_filled=params.fit_filled,
+        task_path=inputs.task[0] if inputs.task else None,
+        contact=levers.contact == "wheel",
+    )
 
 
 def _check_rate(rate: int, n_steps: int, trial: str, file: str = "") -> None:
