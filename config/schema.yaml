@@ -419,6 +419,33 @@ properties:
         maximum: 0.1
         default: 0.01
     default: {}
+  compile:
+    description: >
+      the per-stage Functions of every NLP (constraints, their Jacobians and Hessians) compiled to
+      C once per trial by the rule stages (docs/pipeline.md#compiled-stages). They give the same
+      values bit for bit as CasADi's interpreter, so the results do not depend on this section;
+      only the time does
+    type: object
+    additionalProperties: false
+    properties:
+      enabled:
+        description: >
+          auto (default): compile when a C compiler is found, else interpret (the stage record
+          and the log say why); true: compile or stop with an error; false: interpret
+        type: [string, boolean]
+        enum: [auto, true, false]
+        default: auto
+      compiler:
+        description: the C compiler command; null (default) takes $CC, else cc, else gcc
+        type: [string, "null"]
+        default: null
+      flags:
+        description: >
+          the compiler's optimisation flags (armocap always adds -fPIC -shared
+          -ffp-contract=off, the last so that no fused multiply-add changes a bit)
+        type: string
+        default: "-Og"
+    default: {}
   ocp:
     description: the optimal control problems (paper section 3.2)
     type: object
@@ -486,7 +513,7 @@ properties:
         default: null
       ipopt:
         description: >-
-          IPOPT's own options, passed through (e.g. linear_solver, mu_strategy); the two below
+          IPOPT's own options, passed through (e.g. linear_solver, mu_strategy); the three below
           have armocap's defaults
         type: object
         additionalProperties: true   # IPOPT's own options, checked by IPOPT when the solver is built
@@ -503,6 +530,14 @@ properties:
             type: number
             exclusiveMinimum: 0
             default: 1.0e-10
+          mumps_pivot_order:
+            description: >-
+              MUMPS's fill-reducing ordering (its ICNTL(7)); armocap's default 2 (approximate
+              minimum fill) factorises the KKT systems of long trials in half the time of MUMPS's
+              automatic choice (7) at the same iterations (docs/benchmarks.md#solves-and-scaling)
+            type: integer
+            enum: [0, 1, 2, 3, 4, 5, 6, 7]
+            default: 2
         default: {}
       sqpmethod:
         description: >-

@@ -56,6 +56,32 @@ rule task:
         "../scripts/task.py"
 
 
+rule stages:
+    """The per-stage NLP Functions of the trial's mechanics compiled to C (same values, faster)."""
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+    output:
+        stages=directory("results/{trial}/stages"),
+    log:
+        "results/{trial}/logs/stages.log",
+    benchmark:
+        "results/{trial}/benchmarks/stages.tsv"
+    priority: 300  # every marker fit and solve waits for it: start it first
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        trial="{trial}",
+        compile=config["compile"],
+        code=script_code("stages"),
+    script:
+        "../scripts/stages.py"
+
+
 rule ik:
     """Inverse kinematics: per clean frame the admissible pose closest to the markers: ik.tsv."""
     input:
@@ -67,6 +93,7 @@ rule ik:
         "results/{trial}/logs/ik.log",
     benchmark:
         "results/{trial}/benchmarks/ik.tsv"
+    priority: 300  # the marker fits wait for it
     conda:
         ARMOCAP_ENV
     threads: 1

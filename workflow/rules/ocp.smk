@@ -8,6 +8,7 @@ rule marker_fit:
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
         task=lambda w: task_input(w),
+        stages="results/{trial}/stages",
     output:
         trajectory="results/{trial}/marker_fit/trajectory.tsv",
         stats="results/{trial}/marker_fit/stats.json",
@@ -15,6 +16,7 @@ rule marker_fit:
         "results/{trial}/logs/marker_fit.log",
     benchmark:
         "results/{trial}/benchmarks/marker_fit.tsv"
+    priority: 250  # the grid's solves wait for it
     conda:
         ARMOCAP_ENV
     threads: 1
@@ -59,6 +61,7 @@ rule solve:
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
         task=lambda w: task_input(w),
+        stages="results/{trial}/stages",
         marker_fit="results/{trial}/marker_fit/stats.json",
     output:
         trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
@@ -99,6 +102,7 @@ use rule solve as solve_variant with:
         clean="results/{trial}/markers_clean.tsv",
         ik="results/{trial}/ik.tsv",
         task=lambda w: task_input(w),
+        stages="results/{trial}/stages",
         marker_fit="results/{trial}/variants/{variant}/marker_fit/stats.json",
     output:
         trajectory="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/trajectory.tsv",

@@ -38,6 +38,7 @@ import numpy as np
 from armocap.mechanics.dnsm import Mechanics
 from armocap.model.arm import N_DOF, N_Q
 from armocap.names import GRID_OBJECTIVES, MODEL_MARKERS, OBJECTIVES
+from armocap.ocp.stages import stage_functions
 
 N_MARKERS = len(MODEL_MARKERS)
 """The paper's six markers: the default of :attr:`Layout.n_markers` (a problem's own count is
@@ -189,48 +190,6 @@ class Problem:
     contact: str | None = None  # the model marker kept on a circle (a task contact), if any
 
 
-def _stage_functions(mech: Mechanics) -> dict[str, ca.Function]:
-    """Per-stage SX Functions: constraint value, its Jacobian and the Hessian of lam^T c.
-
-    Local variables: ``rep`` z = [q_k, q_{k+1}, u_{k+1}] (79) with c = q_{k+1} - F_d(u_{k+1}, q_k;
-    s_k, s_{k+1}), [s_k; s_{k+1}] a parameter (ignored by a fixed shoulder's F_d);
-    ``start`` z = [q_1, tau_0] (43) with q_0 (and, moving, p_0) a parameter, c = eq. 3 / h;
-    ``del`` z = [q_{k-1}, q_k, q_{k+1}, tau_{k-1}, tau_k] (122), c = eq. 2 / h.
-    """
-    h = mech.h
-    out = {}
-    q, qn, qp = ca.SX.sym("q", N_Q), ca.SX.sym("qn", N_Q), ca.SX.sym("qp", N_Q)
-    u = ca.SX.sym("u", N_DOF)
-    tp, t = ca.SX.sym("tp", N_DOF), ca.SX.sym("t", N_DOF)
-    q0 = ca.SX.sym("q0", N_Q)
-    s, s_next, p0 = ca.SX.sym("s", 3), ca.SX.sym("s_next", 3), ca.SX.sym("p0", N_Q)
-    start = (
-        (ca.vertcat(qn, t), mech.start_residual(q0, qn, t, p0) / h, [q0, p0])
-        if mech.moving
-        else (ca.vertcat(qn, t), mech.start_residual(q0, qn, t, ca.DM.zeros(N_Q)) / h, [q0])
-    )
-    specs = {
-        "rep": (ca.vertcat(q, qn, u), qn - mech.reparametrise(u, q, s, s_next), [ca.vertcat(s, s_next)]),
-        "start": start,
-        "del": (ca.vertcat(qp, q, qn, tp, t), mech.del_residual(qp, q, qn, tp, t) / h, []),
-    }
-    for name, (z, c, extra) in specs.items():
-        lam = ca.SX.sym("lam", c.shape[0])
-        jac = ca.jacobian(c, z)
-        hess = ca.triu(ca.hessian(ca.dot(lam, c), z)[0])
-        out[name] = ca.Function(name, [z, *extra], [c, jac])
-        out[name + "_value"] = ca.Function(name + "_value", [z, *extra], [c])  # g alone: no Jacobian work
-        out[name + "_hess"] = ca.Function(name + "_hess", [z, lam, *extra], [hess])
-    # marker term: per node, the Hessian of sum_j w_j ||C_j q - mbar_j||^2 is sum_j w_j 2 C_j^T C_j
-    m = mech.n_markers
-    w = ca.SX.sym("w", m)
-    c_m = mech.marker_matrix
-    blocks = [2.0 * c_m[3 * j : 3 * j + 3].T @ c_m[3 * j : 3 * j + 3] for j in range(m)]
-    hm = sum(w[j] * ca.sparsify(ca.DM(blocks[j])) for j in range(m))
-    out["marker_hess"] = ca.Function("marker_hess", [w], [ca.triu(hm)])
-    return out
-
-
 class _Assembler:
     """Sums per-stage sparse blocks into one global sparse matrix through a constant map.
 
@@ -266,11 +225,17 @@ class _Assembler:
         keep = np.flatnonzero((rows >= 0) & (cols >= 0))
         lin = cols[keep] * self.shape[0] + rows[keep]  # column-major order of CasADi
         uniq, pos = np.unique(lin, return_inverse=True)
-        sp = ca.Sparsity.triplet(
-            self.shape[0], self.shape[1], (uniq % self.shape[0]).tolist(), (uniq // self.shape[0]).tolist()
-        )
+        # both sparsities straight in compressed-column form (uniq is sorted column-major; a has
+        # one entry, 1, in each kept column): no triplet sort, linear in the number of nonzeros
+        colind = np.searchsorted(uniq // self.shape[0], np.arange(self.shape[1] + 1))
+        sp = ca.Sparsity(self.shape[0], self.shape[1], colind.tolist(), (uniq % self.shape[0]).tolist())
         n_all = int(rows.size)
-        a = ca.DM.triplet(pos.tolist(), keep.tolist(), ca.DM.ones(keep.size), uniq.size, n_all)
+        kept = np.zeros(n_all, dtype=int)
+        kept[keep] = 1
+        a_sp = ca.Sparsity(
+            int(uniq.size), n_all, np.concatenate([[0], np.cumsum(kept)]).tolist(), pos.tolist()
+        )
+        a = ca.DM(a_sp, 1.0)
         return ca.MX(sp, ca.mtimes(a, ca.vertcat(*self.values)))
 
 
@@ -326,6 +291,7 @@ def build_problem(
     *,
     lift_residual_sum: bool = False,
     contact: str | None = None,
+    stages: dict[str, ca.Function] | None = None,
 ) -> Problem:
     """Build the NLP of ``objective`` over N = ``n_steps`` steps of ``mech``'s time step.
 
@@ -340,6 +306,9 @@ def build_problem(
 
     ``contact`` (a model marker's name, on the hand) keeps that marker's model point on a circle
     at every node 1..N (:func:`_contact_rows`; the circle is a parameter, ``Layout.pack_p``).
+
+    ``stages``: the per-stage Functions (:func:`armocap.ocp.stages.load_stages`: compiled, the
+    same values bit for bit); None builds the interpreted ones (:func:`armocap.ocp.stages.stage_functions`).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"unknown objective {objective!r}; one of {OBJECTIVES}")
@@ -352,7 +321,9 @@ def build_problem(
     m = mech.n_markers
     lay = Layout(n, n if lift else 0, mech.moving, m, contact is not None)
     n_g = lay.n_g(objective)
-    stage = _stage_functions(mech)
+    # compiled stages: the NLP's expression of g calls interpreted value Functions (the same
+    # values bit for bit), which CasADi can differentiate for the final multipliers
+    stage = stage_functions(mech) if stages is None else {**stages, **stage_functions(mech, values_only=True)}
     x = ca.MX.sym("x", lay.n_x)
     p = ca.MX.sym("p", lay.n_p)
     lam_f = ca.MX.sym("lam_f")
@@ -475,13 +446,17 @@ def build_problem(
         hess_obj = ca.DM.triplet(tau_i.tolist(), tau_i.tolist(), ca.DM.ones(tau_i.size) * h, lay.n_x, lay.n_x)
     else:
         f = 0.5 * h * ca.sumsqr((tau[:, 1:] - tau[:, :-1]) / h)
-        dmat = np.zeros((N_DOF * (n - 1), N_DOF * n))
-        for k in range(n - 1):
-            dmat[N_DOF * k : N_DOF * (k + 1), N_DOF * k : N_DOF * (k + 1)] = -np.eye(N_DOF)
-            dmat[N_DOF * k : N_DOF * (k + 1), N_DOF * (k + 1) : N_DOF * (k + 2)] = np.eye(N_DOF)
-        dtd = np.triu(dmat.T @ dmat) / h
-        r, c = np.nonzero(dtd)
-        hess_obj = ca.DM.triplet(tau_i[r].tolist(), tau_i[c].tolist(), ca.DM(dtd[r, c]), lay.n_x, lay.n_x)
+        # upper triangle of D^T D / h, D the first differences (tau_{k+1} - tau_k): per torque
+        # component 1, 2, .., 2, 1 on the diagonal and -1 next to it, built banded (O(N))
+        i = np.arange(N_DOF * n)
+        diag = np.where((i < N_DOF) | (i >= N_DOF * (n - 1)), 1.0, 2.0)
+        j = np.arange(N_DOF * (n - 1))
+        r = np.concatenate([i, j])
+        c = np.concatenate([i, j + N_DOF])
+        vals = np.concatenate([diag, -np.ones(j.size)]) / h
+        order = np.lexsort((c, r))  # row-major, as np.nonzero of the dense triangle gave them
+        r, c, vals = r[order], c[order], vals[order]
+        hess_obj = ca.DM.triplet(tau_i[r].tolist(), tau_i[c].tolist(), ca.DM(vals), lay.n_x, lay.n_x)
 
     hes = _Assembler(lay.n_x, lay.n_x, upper=True)
     hes.add(h_rep, stage["rep_hess"].sparsity_out(0), col_rep, col_rep)

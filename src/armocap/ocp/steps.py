@@ -45,6 +45,7 @@ from armocap.ocp.solver import (
     stats_dict,
     trajectory_table,
 )
+from armocap.ocp.stages import load_stages
 from armocap.provenance import versions
 
 
@@ -62,6 +63,7 @@ class TrialData:
     source: str = ""  # the clean-marker file the window came from (named in errors)
     shoulder: np.ndarray | None = None  # (N+1, 3) m, a moving shoulder's path s(t); None: fixed
     contact: tuple[str, Any] | None = None  # (the hand marker, its Circle): the task contact
+    stages: dict[str, Any] | None = None  # compiled stage Functions (armocap.ocp.stages); None: interpreted
 
     @property
     def contact_marker(self) -> str | None:
@@ -94,6 +96,24 @@ class TrialData:
         return {"n_measured_samples": int((w > 0).sum()), "n_filled_samples_excluded": excluded}
 
 
+def solver_time_step(times: np.ndarray, *, trial: str, file: str) -> float:
+    """The time step h (s) of the clean markers' clock ``times``, rounded to 1e-9 s so that a
+    recording's float time stamps give one reproducible step; unequal steps are a DataError."""
+    steps = np.diff(times)
+    h = float(np.median(steps))
+    if np.abs(steps - h).max() > 1e-6 * max(h, 1.0):
+        raise DataError("the clean markers are not equally spaced in time", trial=trial, file=file, field="t")
+    return round(h, 9)
+
+
+def trial_mechanics(model_path: str | Path, clean_path: str | Path, trial: str) -> Mechanics:
+    """The mechanics every NLP of a trial is built from: the model at the clean markers' step."""
+    times = read_clean_columns(str(clean_path))["t"]
+    return build_mechanics(
+        ArmModel.from_json(model_path), solver_time_step(times, trial=trial, file=str(clean_path))
+    )
+
+
 def load_trial_data(
     model_path: str | Path,
     clean_path: str | Path,
@@ -103,6 +123,7 @@ def load_trial_data(
     fit_filled: bool,
     task_path: str | Path | None = None,
     contact: bool = False,
+    stages_dir: str | Path | None = None,
 ) -> TrialData:
     """Read the model, the clean markers and the IK poses, and build the mechanics at their h.
 
@@ -110,17 +131,14 @@ def load_trial_data(
     ``mbar`` (NaN), true keeps them as measurements.  The markers are the model's, in its order,
     taken by name from the clean table (a model marker the table lacks is a DataError).
     ``contact``: the solves hold the task's circle, read from ``task_path`` (``task.json``'s
-    ``task``, written by the rule personalise; a file without one is a DataError).
+    ``task``, written by the rule task; a file without one is a DataError).
+    ``stages_dir``: the rule stages' directory (:func:`armocap.ocp.stages.load_stages`), whose
+    compiled stage Functions every NLP of the trial is then built from; None: interpreted.
     """
     model = ArmModel.from_json(model_path)
     clean = read_clean_columns(str(clean_path))
     times = clean["t"]
-    steps = np.diff(times)
-    h = float(np.median(steps))
-    if np.abs(steps - h).max() > 1e-6 * max(h, 1.0):
-        raise DataError(
-            "the clean markers are not equally spaced in time", trial=trial, file=str(clean_path), field="t"
-        )
+    h = solver_time_step(times, trial=trial, file=str(clean_path))
     try:
         ik = read_columns(ik_path)
     except (OSError, ValueError) as exc:
@@ -151,7 +169,6 @@ def load_trial_data(
         filled = filled_mask(clean, model.marker_names)
     except DataError as exc:
         raise exc.with_context(trial=trial, file=str(clean_path)) from None
-    # h is rounded to 1e-9 s so that a recording's float time stamps give one reproducible step
     held = None
     if contact:  # the task contact's circle, from task.json
         from armocap.preprocess.task import Circle
@@ -172,9 +189,10 @@ def load_trial_data(
                 field="task",
             )
         held = (str(task["marker"]), Circle.from_dict(task["circle"]))
+    mech = build_mechanics(model, h)
     return TrialData(
         model=model,
-        mech=build_mechanics(model, round(h, 9)),
+        mech=mech,
         shoulder=shoulder,
         times=times,
         mbar=mbar,
@@ -183,6 +201,7 @@ def load_trial_data(
         fit_filled=bool(fit_filled),
         source=str(clean_path),
         contact=held,
+        stages=None if stages_dir is None else load_stages(stages_dir, mech, trial=trial),
     )
 
 
@@ -214,6 +233,7 @@ def rule_trial_data(inputs: Any, params: Any, levers: Levers) -> TrialData:
         fit_filled=params.fit_filled,
         task_path=inputs.task[0] if inputs.task else None,
         contact=levers.contact == "wheel",
+        stages_dir=getattr(inputs, "stages", None),
     )
 
 
@@ -232,6 +252,8 @@ def _tables(data: TrialData, result: SolveResult, extra: dict[str, Any]) -> tupl
     table = trajectory_table(data.mech, result, data.times, data.mbar)
     residuals = marker_residual_norms(data.mech, result.q, data.mbar)
     extra = {**extra, **data.sample_counts(result.included_nodes), "versions": versions()}
+    # the same numbers either way (docs/pipeline.md#compiled-stages); recorded for the timings
+    extra["stage_functions"] = "interpreted" if data.stages is None else "compiled"
     if data.contact is not None:  # the task contact: which marker, and its distance from the circle
         extra["contact_marker"] = data.contact_marker
         extra["max_contact_violation"] = result.max_contact_violation
@@ -255,7 +277,9 @@ def _guess_stats(guess_max_abs_u_unbounded: float, settings: OCPSettings) -> dic
 def _fit(data: TrialData, settings: OCPSettings, solver: SolverSettings) -> tuple[SolveResult, Any]:
     """The full-rate marker fit of ``data`` from its IK poses: (result, guess)."""
     t0 = time.perf_counter()
-    problem = build_problem(data.mech, data.n_steps, "marker_fit", contact=data.contact_marker)
+    problem = build_problem(
+        data.mech, data.n_steps, "marker_fit", contact=data.contact_marker, stages=data.stages
+    )
     build_s = time.perf_counter() - t0
     targets = np.vstack([data.model.q0, data.ik_q[1:]])
     guess = projected_guess(
@@ -435,6 +459,7 @@ def solve_step(
         objective,
         lift_residual_sum=solver.lift_residual_sum,
         contact=data.contact_marker,
+        stages=data.stages,
     )
     guess = initial_guess(
         data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder
