@@ -31,8 +31,17 @@ def _module_file(name: str) -> Path | None:
 
 def imported_modules(path: Path) -> set[str]:
     """The ``armocap`` modules a Python file imports (``from a.b import c`` also names ``a.b.c``,
-    which is a module when ``c`` is one), with every package above each of them."""
-    tree = ast.parse(path.read_text(), filename=str(path))
+    which is a module when ``c`` is one), with every package above each of them.
+
+    Parsed once per file version in a process (keyed by its modification time and size): a
+    Snakefile asks for every rule's closure, and the closures share most modules."""
+    st = Path(path).stat()
+    return set(_imported_modules(str(path), st.st_mtime_ns, st.st_size))
+
+
+@cache
+def _imported_modules(path: str, mtime_ns: int, size: int) -> frozenset[str]:
+    tree = ast.parse(Path(path).read_text(), filename=path)
     found: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -41,7 +50,7 @@ def imported_modules(path: Path) -> set[str]:
             found.add(node.module)
             found |= {f"{node.module}.{a.name}" for a in node.names}
     parents = {".".join(m.split(".")[:i]) for m in found for i in range(1, m.count(".") + 1)}
-    return found | parents
+    return frozenset(found | parents)
 
 
 def module_closure(modules: Iterable[str]) -> list[Path]:
