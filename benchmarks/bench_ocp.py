@@ -1,24 +1,28 @@
 """Benchmark of the optimal control problems: NLP build, solves, marker fit and scaling in N.
 
-Run: ``python benchmarks/bench_ocp.py [--repeats 5] [--quick]``.  Prints the machine, then the
-median (min, max) wall time and CPU time of each task over the repeats, never asserting on time.
+Run: ``python benchmarks/bench_ocp.py [--repeats 5] [--quick] [--interpreted] [--max-duration 10]``.
+Prints the machine, then the median (min, max) wall time and CPU time of each task over the
+repeats, never asserting on time.
 
 * the shipped trial (N = 49, config/config.yaml), its inputs made in a temporary directory by the
-  library functions (clean_trial, personalise, build_mechanics, solve_ik -> markers_clean.tsv,
-  model.json, ik.tsv -> load_trial_data):
+  library functions (clean_trial, personalise, build_mechanics, solve_ik, compile_stages ->
+  markers_clean.tsv, model.json, ik.tsv, stages/ -> load_trial_data):
   (a) building one NLP (build_problem + casadi.nlpsol) per objective (target < 2 s);
   (b) a solve of each hard-constraint objective at n = 1 with the linear guess (target < 1 s);
   (c) the marker fit (marker_fit_step; target < 5 s);
   with the IPOPT iteration counts and their ratios next to the paper's (the paper's marker fit
   took about 20 times the iterations of the feasible solve and about 10 times those of the
   torque solves);
-* scaling: synthetic trials made by ``python -m armocap.synth`` with movement windows of 2 s and
-  5 s (N = 199 and 499 steps at 100 Hz) next to the shipped one (N = 49): build and solve of
-  min_torque_change (n = 1, linear guess), time per N and the log-log slope (goal: 1, linear).
+* scaling: synthetic trials made by ``python -m armocap.synth`` with movement windows of 2, 5 and
+  10 s (N = 199, 499 and 999 steps at 100 Hz) next to the shipped one (N = 49): build and solve
+  of min_torque_change (n = 1, linear guess), time per N, the peak memory of the build and
+  solves, and the log-log slope (goal: 1, linear).
 
-Wall time on a shared machine includes other processes' load; the CPU time of this process is
-printed next to it (and the load average before each section).  The whole script takes about
-3-5 minutes on a 2-core machine (``--quick``: about 1-2 minutes).
+The stage Functions are compiled (compile.flags of the config) unless ``--interpreted``; the
+compile's time is printed (it is the rule stages' time, once per trial).  Wall time on a
+shared machine includes other processes' load; the CPU time of this process is printed next to
+it (and the load average before each section).  The whole script takes about 10 minutes on a
+2-core machine (``--max-duration 5``: about 3; ``--quick``: fewer repeats).
 """
 
 from __future__ import annotations
@@ -52,7 +56,8 @@ from armocap.names import GRID_OBJECTIVES, OBJECTIVES
 from armocap.ocp.guess import included_nodes, initial_guess
 from armocap.ocp.problem import Problem, build_problem
 from armocap.ocp.solver import OCPSettings, SolveResult, SolverSettings, epsilon_for, run_solve
-from armocap.ocp.steps import TrialData, load_trial_data, marker_fit_step
+from armocap.ocp.stages import compile_stages
+from armocap.ocp.steps import TrialData, load_trial_data, marker_fit_step, trial_mechanics
 from armocap.preprocess.cleaning import clean_trial
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -69,6 +74,10 @@ PAPER_RATIO_TORQUE = 10.0  # marker fit iterations / torque solves' iterations
 def load_config() -> dict[str, Any]:
     """config/config.yaml, validated (defaults filled in)."""
     return armocap_config.load_config(ROOT / "config" / "config.yaml", ROOT / "config" / "schema.yaml")
+
+
+COMPILED = True  # --interpreted sets False: the stage Functions in CasADi's SX virtual machine
+COMPILE_SECONDS: dict[str, float] = {}  # a trial's clean-marker file -> seconds of its compile_stages
 
 
 def prepare_trial(
@@ -95,12 +104,25 @@ def prepare_trial(
     write_tsv_atomic(paths["markers_clean.tsv"], clean)
     model.to_json(paths["model.json"])
     write_tsv_atomic(paths["ik.tsv"], ik_table(clean["t"], ik, mech.marker_names))
+    stages = workdir / f"{name}_stages"
+    t0 = time.perf_counter()
+    compile_stages(
+        trial_mechanics(
+            paths["model.json"], paths["markers_clean.tsv"], name
+        ),  # the mechanics the rules build
+        stages,
+        enabled=COMPILED or False,
+        flags=cfg["compile"]["flags"],
+        trial=name,
+    )
+    COMPILE_SECONDS[str(paths["markers_clean.tsv"])] = time.perf_counter() - t0
     return load_trial_data(
         paths["model.json"],
         paths["markers_clean.tsv"],
         paths["ik.tsv"],
         name,
         fit_filled=cleaning["fit_filled"],
+        stages_dir=stages,
     )
 
 
@@ -151,6 +173,21 @@ def report(label: str, t: Times, target: str = "") -> None:
     print(f"  {label:<44s} wall {fmt(t.wall)}  cpu {statistics.median(t.cpu):.3f} s {target}")
 
 
+def reset_peak_memory() -> None:
+    """Reset this process's peak resident memory (Linux: /proc/self/clear_refs, 5); else a no-op."""
+    with contextlib.suppress(OSError):
+        Path("/proc/self/clear_refs").write_text("5")
+
+
+def peak_memory_mb() -> float:
+    """Peak resident memory of this process since the last reset (MB; VmHWM), NaN if unknown."""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return float(line.split()[1]) / 1024.0
+    return float("nan")
+
+
 def load() -> str:
     try:
         return " ".join(f"{x:.2f}" for x in os.getloadavg())
@@ -184,7 +221,9 @@ def eval_seconds(solver: ca.Function) -> float:
 
 def build_nlp(data: TrialData, objective: str, solver: SolverSettings) -> tuple[Problem, ca.Function]:
     """build_problem + the nlpsol construction (what one job spends before solving)."""
-    problem = build_problem(data.mech, data.n_steps, objective, lift_residual_sum=solver.lift_residual_sum)
+    problem = build_problem(
+        data.mech, data.n_steps, objective, lift_residual_sum=solver.lift_residual_sum, stages=data.stages
+    )
     nlp = ca.nlpsol("dmocc", solver.name, problem.nlp, solver.casadi_options(problem))
     return problem, nlp
 
@@ -237,8 +276,21 @@ def main() -> None:
         default=None,
         help="override solver.name (its options stay the config's)",
     )
-    parser.add_argument("--no-scaling", action="store_true", help="skip the N = 200, 500 scaling section")
+    parser.add_argument(
+        "--no-scaling", action="store_true", help="skip the scaling section (N = 199, 499, 999)"
+    )
+    parser.add_argument(
+        "--max-duration",
+        type=float,
+        default=10.0,
+        help="longest synthetic movement of the scaling section (s; 10: N = 999)",
+    )
+    parser.add_argument(
+        "--interpreted", action="store_true", help="the stage Functions interpreted (compile.enabled: false)"
+    )
     args = parser.parse_args()
+    global COMPILED
+    COMPILED = not args.interpreted
     repeats = args.repeats or (2 if args.quick else 5)
     wall_start = time.perf_counter()
 
@@ -265,7 +317,15 @@ def main() -> None:
         data = prepare_trial(cfg, work)
         print(
             f"\nshipped trial: N = {data.n_steps} steps, h = {data.mech.h:g} s "
-            f"(inputs made in {time.perf_counter() - t0:.2f} s: clean, personalise, mechanics, IK)"
+            f"(inputs made in {time.perf_counter() - t0:.2f} s: clean, personalise, mechanics, IK, stages)"
+        )
+        print(
+            f"stage Functions: {'compiled' if data.stages else 'interpreted'}"
+            + (
+                f" (compile_stages {COMPILE_SECONDS[data.source]:.1f} s, flags {cfg['compile']['flags']})"
+                if data.stages
+                else ""
+            )
         )
 
         # (a) build
@@ -296,7 +356,9 @@ def main() -> None:
         iters: dict[str, int] = {"marker_fit": fit.iterations}
         guess = initial_guess(data.mech, data.model.q0, data.ik_q, 1, "linear", u_bound=settings.u_bound)
         for obj in GRID_OBJECTIVES:
-            problem = build_problem(data.mech, data.n_steps, obj, lift_residual_sum=solver.lift_residual_sum)
+            problem = build_problem(
+                data.mech, data.n_steps, obj, lift_residual_sum=solver.lift_residual_sum, stages=data.stages
+            )
             st, results = timed(
                 lambda problem=problem: solve_once(data, problem, residual_per_node, rate=1, init="linear",
                                                    settings=settings, solver=solver, guess=guess),
@@ -328,7 +390,7 @@ def main() -> None:
             data.mech, data.model.q0, data.ik_q, data.n_steps, "constant", u_bound=settings.u_bound
         )
         cold = run_solve(
-            data.mech, build_problem(data.mech, data.n_steps, "marker_fit"), q0=data.model.q0, mbar=data.mbar,
+            data.mech, build_problem(data.mech, data.n_steps, "marker_fit", stages=data.stages), q0=data.model.q0, mbar=data.mbar,
             rate=1, init="held q0", guess=cold_guess, epsilon=np.inf, settings=settings, solver=solver,
         )  # fmt: skip
         print(
@@ -344,7 +406,9 @@ def main() -> None:
         # scaling
         print(f"\nscaling: min_torque_change, n = 1, linear guess   [load {load()}]")
         trials: list[TrialData] = [data]
-        for duration, cycles in ((2.0, 4), (5.0, 10)):
+        for duration, cycles in ((2.0, 4), (5.0, 10), (10.0, 20)):
+            if duration > args.max_duration:
+                continue
             t0 = time.perf_counter()
             trials.append(synthetic_trial(cfg, work, duration, cycles))
             print(
@@ -355,8 +419,15 @@ def main() -> None:
         for d in trials:
             reps = repeats if not (args.quick and d.n_steps > 400) else 1
             res_per_node, fit_d = marker_fit(d, settings, solver)
+            reset_peak_memory()
             bt, _ = timed(lambda d=d: build_nlp(d, "min_torque_change", solver), reps)
-            problem = build_problem(d.mech, d.n_steps, "min_torque_change")
+            problem = build_problem(
+                d.mech,
+                d.n_steps,
+                "min_torque_change",
+                lift_residual_sum=solver.lift_residual_sum,
+                stages=d.stages,
+            )
             guess_d = initial_guess(d.mech, d.model.q0, d.ik_q, 1, "linear", u_bound=settings.u_bound)
             with capture_nlpsol() as made:
                 st, results = timed(
@@ -372,19 +443,19 @@ def main() -> None:
                 "N": d.n_steps, "build": statistics.median(bt.wall), "solve": statistics.median(solve),
                 "build_cpu": statistics.median(bt.cpu), "solve_cpu": statistics.median(st.cpu),
                 "iters": it, "evals": statistics.median(evals), "fit_s": fit_d.solve_s, "fit_it": fit_d.iterations,
-                "note": status_note(res),
+                "note": status_note(res), "peak_mb": peak_memory_mb(), "compile": COMPILE_SECONDS.get(d.source, float("nan")),
             })  # fmt: skip
         print(
             f"\n  {'N':>4s} {'build s':>8s} {'ms/N':>6s} {'solve s':>8s} {'ms/N':>6s} {'iters':>5s} "
             f"{'s/iter':>7s} {'ms/(iter N)':>11s} {'evals s':>8s} {'IPOPT-internal s':>16s} {'marker fit s (iters)':>21s}"
-            f" {'cpu: build s':>12s} {'solve s':>8s}"
+            f" {'cpu: build s':>12s} {'solve s':>8s} {'peak MB':>8s} {'compile s':>9s}"
         )
         for r in rows:
             n = r["N"]
             print(
                 f"  {n:4d} {r['build']:8.3f} {1e3 * r['build'] / n:6.2f} {r['solve']:8.3f} {1e3 * r['solve'] / n:6.2f} "
                 f"{r['iters']:5d} {r['solve'] / r['iters']:7.3f} {1e3 * r['solve'] / (r['iters'] * n):11.3f} "
-                f"{r['evals']:8.3f} {r['solve'] - r['evals']:16.3f} {r['fit_s']:14.3f} ({r['fit_it']:4d}) {r['build_cpu']:12.3f} {r['solve_cpu']:8.3f}{r['note']}"
+                f"{r['evals']:8.3f} {r['solve'] - r['evals']:16.3f} {r['fit_s']:14.3f} ({r['fit_it']:4d}) {r['build_cpu']:12.3f} {r['solve_cpu']:8.3f} {r['peak_mb']:8.0f} {r['compile']:9.1f}{r['note']}"
             )
         logn = np.log([r["N"] for r in rows])
 

@@ -93,7 +93,7 @@ def main() -> None:
         )
     print(
         f"\nmedian over {args.runs} runs: whole pipeline {statistics.median(full):.1f} s "
-        f"(target < 90 s), no-op rerun {statistics.median(noop):.1f} s (target < 5 s)"
+        f"(target <= 45 s), no-op rerun {statistics.median(noop):.1f} s (target <= 2 s)"
     )
     print("\njob wall time summed per rule (s, median over runs; 2 jobs run at once):")
     for k in sorted(parts, key=lambda k: -statistics.median(parts[k])):

@@ -8,6 +8,11 @@ The reproducible outputs of every trial (the same config and data must give them
 columns whose cells differ are listed with the largest difference; ``--ignore-column`` compares
 the tables with those columns left out (e.g. a column whose contract changed on purpose).
 Exits 1 when any file differs (after the ignored columns), 0 otherwise.
+
+``--objectives REL`` compares the solves instead (every ``stats.json`` of a marker fit or a
+solve, the variants' included): the same status in both runs, and every objective value within
+REL relative of the first run's; it prints the largest relative difference, the iteration
+counts and the successes, and exits 1 on a status change or a larger difference.
 """
 
 from __future__ import annotations
@@ -68,12 +73,61 @@ def differences(a: Path, b: Path, ignore: set[str]) -> list[str]:
     return out
 
 
+def solve_stats(results: Path) -> dict[Path, dict]:
+    """Every marker fit's and solve's stats.json under ``results``, by relative path."""
+    import json
+
+    found = [*results.glob("**/solves/**/stats.json"), *results.glob("**/marker_fit/stats.json")]
+    return {p.relative_to(results): json.loads(p.read_text()) for p in sorted(found)}
+
+
+def compare_objectives(a: Path, b: Path, rel_tol: float) -> int:
+    """Statuses and objective values of two runs' solves (see the module docstring)."""
+    sa, sb = solve_stats(a), solve_stats(b)
+    failed = False
+    for rel in sorted(set(sa) ^ set(sb)):
+        print(f"only in {'the first' if rel in sa else 'the second'} run: {rel}")
+        failed = True
+    worst, where, changed = 0.0, None, 0
+    iters = [0, 0]
+    ok = [0, 0]
+    for rel in sorted(set(sa) & set(sb)):
+        x, y = sa[rel], sb[rel]
+        iters[0] += int(x["iterations"])
+        iters[1] += int(y["iterations"])
+        ok[0] += x["status"] == "success"
+        ok[1] += y["status"] == "success"
+        if x["status"] != y["status"]:
+            print(f"{rel}: status {x['status']} / {y['status']}")
+            failed = True
+        fa, fb = float(x["objective"]), float(y["objective"])
+        d = abs(fa - fb) / max(abs(fa), 1e-300) if fa != fb else 0.0
+        changed += fa != fb
+        if d > worst:
+            worst, where = d, rel
+    n = len(set(sa) & set(sb))
+    print(
+        f"{n} solves: successes {ok[0]} / {ok[1]}, iterations {iters[0]} / {iters[1]}, "
+        f"{changed} objective values differ, the largest by {worst:.3g} relative"
+        + (f" ({where})" if where else "")
+    )
+    if worst > rel_tol:
+        print(f"larger than {rel_tol:g}")
+        failed = True
+    return 1 if failed else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("a", type=Path, help="the first run's results/ folder")
     ap.add_argument("b", type=Path, help="the second run's results/ folder")
     ap.add_argument("--ignore-column", action="append", default=[], help="a column to leave out")
+    ap.add_argument(
+        "--objectives", type=float, metavar="REL", help="compare the solves' statuses and objectives instead"
+    )
     args = ap.parse_args(argv)
+    if args.objectives is not None:
+        return compare_objectives(args.a, args.b, args.objectives)
     files_a, files_b = reproducible_files(args.a), reproducible_files(args.b)
     if not files_a:
         sys.exit(f"no reproducible outputs under {args.a}")
