@@ -9,7 +9,7 @@ Printed per lever: the pipeline's wall time, the successes, the IPOPT iterations
 the grid, the median solve time (``solve_s``) and build time (``build_s``) per solve, and the
 largest relative objective difference against the first lever's run together with the statuses
 that changed. A lever is worth keeping only if no success is lost and the answers stay within
-1e-6 relative (issue 16's contract). Wall times need an idle machine; the rest does not.
+1e-6 relative (the performance work's contract). Wall times need an idle machine; the rest does not.
 """
 
 from __future__ import annotations
