@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import c3d_util as u
 from armocap.errors import DataError
 from armocap.io.common import FORMATS, LENGTH_UNITS, Recording
 from armocap.io.readers import describe, detect_format, main, read_recording
@@ -821,3 +822,20 @@ def test_motive_rigid_body_fit_of_noisy_markers_is_rigid_and_least_squares(tmp_p
         assert (fitted <= misfit(rival) + 1e-10).all()
     error = 1e-3 * columns["Rigid Body", "Arm", "Mean Marker Error", ""]
     np.testing.assert_allclose(error, np.linalg.norm(solved - measured, axis=2).mean(axis=1), atol=1e-8)
+
+
+# ---------------------------------------------------------------------------------------------
+# C3D and TRC as other tools write them (issue 17): each layout written here, never copied
+# ---------------------------------------------------------------------------------------------
+
+
+def test_c3d_parameter_section_that_ends_on_the_byte_before_the_data_reads(tmp_path):
+    """Kistler's export ends its parameter records with a zero name length on the last byte
+    before the data: a valid end (ezc3d reads such a file, and writes one here), which the
+    pre-check took for a section running into the data. Without that zero byte, it does."""
+    raw = u.ending_on_the_last_byte(tmp_path / "last.c3d", n_points=3, n_frames=20)
+    assert u.records(raw)[1] == u.data_start(raw) - 1
+    recording = read_recording(tmp_path / "last.c3d")
+    assert recording.labels == ("P0", "P1", "P2") and recording.n_frames == 20
+    (tmp_path / "open.c3d").write_bytes(u.patched(raw, (u.data_start(raw) - 1, "<B", 5)))
+    expect_error(tmp_path / "open.c3d", "C3D parameters", match="without an end record; the file is damaged")

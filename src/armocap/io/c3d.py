@@ -170,6 +170,9 @@ def _printable(text: str, limit: int = 40) -> str:
 def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DParameters]:
     """Walk the group and parameter records from ``position``; all must lie before ``end``.
 
+    The records end at a zero name length (the section's unused bytes are zeros), which may be
+    the last byte before the data section, or at a record whose pointer to the next is zero.
+
     Returns
     -------
     dict
@@ -184,14 +187,20 @@ def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DP
         return {"groups": {name: gid for gid, name in groups.items()}, "parameters": found}
 
     for _ in range(end):  # each record takes at least 4 bytes: this bounds the walk
+        if position >= end:
+            raise DataError(
+                "the parameter section runs into the data section without an end record; the file is damaged",
+                field="C3D parameters",
+            )
+        n_chars = struct.unpack_from("<b", raw, position)[0]
+        if n_chars == 0:  # the end record is one byte: it may be the last before the data
+            return done()
         if position + 2 > end:
             raise DataError(
                 "the parameter section runs into the data section without an end record; the file is damaged",
                 field="C3D parameters",
             )
-        n_chars, record_id = struct.unpack_from("<bb", raw, position)
-        if n_chars == 0:
-            return done()
+        record_id = struct.unpack_from("<b", raw, position + 1)[0]
         name_end = position + 2 + abs(n_chars)
         name = raw[position + 2 : min(name_end, end)].decode("latin-1")
         group = groups.get(abs(record_id), f"group {abs(record_id)}")
