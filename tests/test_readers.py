@@ -517,7 +517,7 @@ def test_c3d_damaged_parameter_section_is_refused_before_ezc3d(tmp_path, analog_
     )
     expect_error(damaged("key.c3d", 1, 0x51), "C3D header", match="not a C3D file")
     used = c3d_record(analog_c3d, "ANALOG", "USED")
-    expect_error(damaged("used.c3d", used + 2 + 4 + 2 + 2, 3), "ANALOG:USED", match="not a multiple")
+    expect_error(damaged("used.c3d", used + 2 + 4 + 2 + 2, 3), "ANALOG:USED", match="disagree on ANALOG:USED")
 
 
 def test_c3d_non_finite_and_huge_coordinates(tmp_path):
@@ -829,6 +829,76 @@ def test_motive_rigid_body_fit_of_noisy_markers_is_rigid_and_least_squares(tmp_p
 # ---------------------------------------------------------------------------------------------
 
 
+def c3d_of_trajectory(tmp_path: Path, name: str, *, integer: bool = False, **kw) -> bytes:
+    t, positions = trajectory()
+    write_c3d(tmp_path / name, t, positions, rate=RATE, integer=integer, **kw)
+    return (tmp_path / name).read_bytes()
+
+
+@pytest.mark.parametrize("integer", [False, True])
+def test_c3d_header_that_disagrees_with_the_parameter_section_reads_by_the_parameters(tmp_path, integer):
+    """The header's frame range, rate, point count and scale differ from POINT:FRAMES, RATE, USED
+    and SCALE; the data block holds the parameter section's 60 frames exactly and cannot hold
+    the header's 1149: read by the parameter section, every disagreement noted."""
+    raw = c3d_of_trajectory(tmp_path, "good.c3d", integer=integer)
+    scale = struct.unpack_from("<f", raw, 12)[0]
+    path = tmp_path / "header.c3d"
+    path.write_bytes(u.header_words(raw, first=1, last=1149, rate=50.0, n_points=7, scale=2 * scale))
+    recording = read_recording(path)
+    t, positions = trajectory()
+    tol = 0.5 * scale * 1e-3 * 1.001 if integer else FLOAT_C3D_TOL  # POINT:SCALE's round-off, mm
+    check_round_trip(recording, t, positions, tol)
+    notes = "\n".join(recording.meta["notes"])
+    assert "the header's frame range 1-1149 (1149 frames) disagrees with POINT:FRAMES = 60" in notes
+    assert "the header's rate 50 Hz disagrees with POINT:RATE 100 Hz" in notes
+    assert "the header announces 7 points, POINT:USED 6" in notes
+    assert f"the header's scale {2 * scale:g}" in notes and f"POINT:SCALE {scale:g}" in notes
+    assert len(recording.meta["notes"]) == 4
+    assert all(
+        n.endswith("read by the parameter section, as the C3D format prescribes")
+        for n in recording.meta["notes"]
+    )
+    assert any(line.startswith("note: the header's frame range 1-1149") for line in describe(recording))
+
+
+def test_c3d_data_that_end_after_whole_frames_short_of_the_count_are_read_with_a_note(tmp_path):
+    """Optotrak's export: POINT:FRAMES and the header announce 1149 frames, the data block ends
+    exactly after 29 whole frames (no partial frame, no padding to a block): those are read.
+    Cut on a 512-byte block, or inside a frame, the same file is truncated."""
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    start = u.data_start(raw)
+    frame = 4 * 4 * len(LABELS)  # float storage: X, Y, Z and a residual word per point
+    counted = u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 1149), last=1149)
+    (tmp_path / "stopped.c3d").write_bytes(counted[: start + 29 * frame])
+    recording = read_recording(tmp_path / "stopped.c3d")
+    _, positions = trajectory()
+    assert recording.n_frames == 29 and recording.rate == RATE
+    got, want = recording.positions(LABELS), stacked(positions)[:29]
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    assert np.nanmax(np.abs(got - want)) <= FLOAT_C3D_TOL
+    (note,) = recording.meta["notes"]
+    assert "POINT:FRAMES announces 1149 frames as the header's frame range does" in note
+    assert "ends exactly after 29 whole frames" in note
+    assert (32 * frame) % 512 == 0  # 32 frames end on a block: a copy cut there is not told apart
+    (tmp_path / "block.c3d").write_bytes(counted[: start + 32 * frame])
+    expect_error(tmp_path / "block.c3d", "POINT:FRAMES", match="holds only 32; the file is truncated")
+    (tmp_path / "cut.c3d").write_bytes(counted[: start + 29 * frame + 5])
+    expect_error(tmp_path / "cut.c3d", "POINT:FRAMES", match="holds only 29; the file is truncated")
+
+
+def test_c3d_data_block_that_contradicts_the_parameter_section_is_refused_naming_the_fields(tmp_path):
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    (tmp_path / "frames.c3d").write_bytes(u.set_parameter(raw, "POINT", "FRAMES", 30))
+    error = expect_error(tmp_path / "frames.c3d", "POINT:FRAMES", match="the size of the header's layout")
+    assert "60 frames" in str(error) and "30 frames (POINT:FRAMES)" in str(error)
+    (tmp_path / "both.c3d").write_bytes(u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 90), last=90))
+    expect_error(
+        tmp_path / "both.c3d",
+        "POINT:FRAMES",
+        match="announces 90 frames (POINT:FRAMES) but the data block holds only 64",
+    )
+
+
 def test_c3d_parameter_section_that_ends_on_the_byte_before_the_data_reads(tmp_path):
     """Kistler's export ends its parameter records with a zero name length on the last byte
     before the data: a valid end (ezc3d reads such a file, and writes one here), which the
@@ -837,5 +907,88 @@ def test_c3d_parameter_section_that_ends_on_the_byte_before_the_data_reads(tmp_p
     assert u.records(raw)[1] == u.data_start(raw) - 1
     recording = read_recording(tmp_path / "last.c3d")
     assert recording.labels == ("P0", "P1", "P2") and recording.n_frames == 20
+    assert recording.meta["notes"] == []
     (tmp_path / "open.c3d").write_bytes(u.patched(raw, (u.data_start(raw) - 1, "<B", 5)))
     expect_error(tmp_path / "open.c3d", "C3D parameters", match="without an end record; the file is damaged")
+
+
+@pytest.mark.parametrize(
+    ("holds", "says"),
+    [
+        (
+            {"analog_channels": 4, "plates": 2},
+            "it holds 4 analog channels at 1000 Hz and 2 force plates instead",
+        ),
+        ({"rotations": 21}, "it holds 21 rotations (segment poses, the ROTATION group) at 85 Hz instead"),
+        ({}, "it holds no analog channels, force plates or rotations either"),
+    ],
+)
+def test_c3d_without_3d_points_is_refused_as_such_not_as_damaged(tmp_path, holds, says):
+    """Force plates only (Kistler), rotations only (Theia), nothing: POINT:USED = 0. The first
+    file also ends its parameter records on the byte before the data, as Kistler's does."""
+    rotations = holds.pop("rotations", 0)
+    writer = u.ending_on_the_last_byte if holds else u.ezc3d_file
+    raw = writer(tmp_path / "base.c3d", rate=85.0 if rotations else 100.0, **holds)
+    if rotations:
+        import ezc3d
+
+        c3d = ezc3d.c3d(str(tmp_path / "base.c3d"))
+        c3d.add_parameter("ROTATION", "RATE", [85.0])
+        c3d.write(str(tmp_path / "base.c3d"))
+        raw = (tmp_path / "base.c3d").read_bytes()
+    (tmp_path / "none.c3d").write_bytes(u.without_points(raw, rotations=rotations))
+    error = expect_error(tmp_path / "none.c3d", "POINT:USED", match="no 3D points (POINT:USED = 0)")
+    assert says in str(error) and "damaged" not in str(error)
+    assert main([str(tmp_path / "none.c3d")]) == 1
+
+
+def test_c3d_notes_reach_the_cleaning_summary(tmp_path):
+    from armocap.config import CleaningSettings, TrialConfig
+    from armocap.preprocess.cleaning import clean_trial
+
+    n = 91
+    t = np.arange(n) / RATE
+    names = ["EIn", "EOut", "ETip", "WTh", "WPi", "Hand", "S1", "S2", "S3"]
+    positions = {
+        label: np.column_stack(
+            [0.1 * (i + 1) + 0.05 * np.sin(3 * t + i), 1.0 + 0.02 * t**2 * i, -0.3 + 0.04 * np.cos(2 * t)]
+        )
+        for i, label in enumerate(names)
+    }
+    for k, label in enumerate(names[6:]):
+        positions[label] = np.tile([0.2 + 0.03 * (k - 1), 1.2, 0.05 * (k == 2)], (n, 1))
+    write_c3d(tmp_path / "rec.c3d", t, positions, rate=RATE)
+    raw = (tmp_path / "rec.c3d").read_bytes()
+    (tmp_path / "rec.c3d").write_bytes(u.header_words(raw, last=1149))
+    markers = dict(zip(["el_in", "el_out", "el_tip", "wr_th", "wr_pi", "hand"], names[:6], strict=True))
+    trial = TrialConfig(
+        name="t1",
+        file=tmp_path / "rec.c3d",
+        window=(0.2, 0.69),
+        markers=markers,
+        shoulder=tuple(names[6:]),
+        vertical="+y",
+        height=1.76,
+        mass=75.0,
+        hand_offset=(0.0, 0.0, 0.0),
+        shoulder_max_motion=0.05,
+    )
+    _, report = clean_trial(trial, CleaningSettings.default())
+    notes = report.to_dict()["notes"]
+    assert any(
+        n.startswith(
+            "recording: the header's frame range 1-1149 (1149 frames) disagrees with POINT:FRAMES = 91"
+        )
+        for n in notes
+    ), notes
+
+
+def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():
+    """DEC (processor 85) stores a float as two 16-bit words, exponent word first, with a bias
+    that makes the IEEE reading of the swapped bytes four times the value: 1.0 is 80 40 00 00,
+    -0.5 is 00 C0 00 00, 100.0 is C8 43 00 00."""
+    from armocap.io.c3d import _c3d_floats
+
+    raw = bytes([0x80, 0x40, 0, 0, 0x00, 0xC0, 0, 0, 0xC8, 0x43, 0, 0])
+    np.testing.assert_array_equal(_c3d_floats(raw, 0, 3, dec=True), [1.0, -0.5, 100.0])
+    np.testing.assert_array_equal(_c3d_floats(struct.pack("<2f", 1.0, -0.5), 0, 2, dec=False), [1.0, -0.5])

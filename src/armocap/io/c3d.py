@@ -1,7 +1,13 @@
-"""C3D (integer or float storage), checked before and read with :mod:`ezc3d` into a :class:`~armocap.io.common.Recording`."""
+"""C3D (integer or float storage), checked before and read with :mod:`ezc3d` into a :class:`~armocap.io.common.Recording`.
+
+Where the header and the parameter section disagree, the parameter section is believed, as *The
+C3D File Format User Guide* (Motion Lab Systems, c3d.org) prescribes, once the data block is seen
+to hold what it describes; see :func:`_c3d_layout`.
+"""
 
 from __future__ import annotations
 
+import math
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,39 +58,175 @@ def _c3d_number(c3d: Any, group: str, name: str) -> float | None:
 
 
 _C3D_PROCESSORS = {84: "Intel", 85: "DEC", 86: "MIPS"}
+_BLOCK = 512
+"""Bytes in a C3D block: the header, the parameter section and the data section start on one."""
+_HEADER_RANGE = "the header's frame range"
+"""Where the frame count comes from when POINT:FRAMES is missing or 0 (as in ezc3d)."""
+
+
+def _c3d_floats(raw: bytes, offset: int, count: int, dec: bool) -> np.ndarray:
+    """``count`` float32 values at ``offset``: Intel, or DEC (16-bit words swapped, exponent bias
+    two more than IEEE's, so the same bits read as IEEE are four times the DEC value)."""
+    if not dec:
+        return np.frombuffer(raw, dtype="<f4", count=count, offset=offset).astype(np.float64)
+    words = np.frombuffer(raw, dtype=np.uint8, count=4 * count, offset=offset).reshape(count, 4)
+    return words[:, [2, 3, 0, 1]].copy().view("<f4").ravel().astype(np.float64) / 4.0
+
+
+def _storage(float_storage: bool) -> str:
+    return "float" if float_storage else "integer"
+
+
+def _shown(value: float | None) -> str:
+    return "missing" if value is None else f"{value:g}"
 
 
 @dataclass(frozen=True)
-class _C3DLayout:
-    """What the header and parameter section of a C3D file declare (checked to be consistent)."""
+class _C3DHeader:
+    """The first 12 words of a C3D file: copies of parameters, for simple utilities."""
 
-    processor: str
-    n_points: int
-    analog_per_frame: int
-    first_frame: int
-    last_frame: int
-    float_storage: bool
-    data_start: int  # byte offset of the data section
-    declared_frames: int | None  # None when the header's frame range is saturated (> 65535)
+    n_points: int  # word 2
+    analog_per_frame: int  # word 3: analog samples per 3D frame, all channels together
+    first_frame: int  # word 4: raw frame number of the first frame
+    last_frame: int  # word 5
+    scale: float  # words 7-8: POINT:SCALE's copy; its sign gives the storage
+    data_block: int  # word 9: first block of the data section
+    subframes: int  # word 10: analog samples per channel per 3D frame
+    rate: float  # words 11-12: POINT:RATE's copy
+
+    @classmethod
+    def read(cls, raw: bytes, dec: bool) -> _C3DHeader:
+        n_points, analog, first, last = struct.unpack_from("<4H", raw, 2)
+        data_block, subframes = struct.unpack_from("<2H", raw, 16)
+        scale, rate = (
+            float(v) for v in _c3d_floats(raw, 12, 1, dec).tolist() + _c3d_floats(raw, 20, 1, dec).tolist()
+        )
+        return cls(n_points, analog, first, last, scale, data_block, subframes, rate)
+
+    @property
+    def float_storage(self) -> bool:
+        return math.copysign(1.0, self.scale) < 0
+
+    @property
+    def n_frames(self) -> int | None:
+        """The frame count words 4 and 5 imply, or None when they imply none (65535: saturated)."""
+        if self.last_frame == 65535 or self.last_frame < self.first_frame:
+            return None
+        return self.last_frame - self.first_frame + 1
+
+    def frame_bytes(self) -> int:
+        return (4 * self.n_points + self.analog_per_frame) * (4 if self.float_storage else 2)
+
+
+_ParameterIndex = dict[tuple[int, str], tuple[int, tuple[int, ...], int]]
+
+
+@dataclass(frozen=True)
+class _C3DParameters:
+    """The parameter section as walked by :func:`_c3d_walk_parameters`: where each value is."""
+
+    raw: bytes
+    groups: dict[str, int]  # group name (upper case) -> group id
+    entries: _ParameterIndex  # (group id, NAME) -> (type, dimensions, byte offset of the values)
+    dec: bool = False
+
+    def has_group(self, group: str) -> bool:
+        return group in self.groups
+
+    def values(self, group: str, name: str) -> np.ndarray | None:
+        """Numeric values of GROUP:NAME (float64, flattened), or None when absent or textual."""
+        gid = self.groups.get(group)
+        entry = self.entries.get((gid, name)) if gid is not None else None
+        if entry is None or entry[0] == -1:
+            return None
+        kind, dims, offset = entry
+        count = int(np.prod(dims)) if dims else 1
+        if kind == 4:
+            return _c3d_floats(self.raw, offset, count, self.dec)
+        dtype = {1: "<i1", 2: "<i2"}[kind]
+        return np.frombuffer(self.raw, dtype=dtype, count=count, offset=offset).astype(np.float64)
+
+    def first(self, group: str, name: str) -> float | None:
+        """The first value of GROUP:NAME, or None when absent, empty or textual."""
+        values = self.values(group, name)
+        return None if values is None or values.size == 0 else float(values[0])
+
+    def count(self, group: str, name: str) -> int | None:
+        """The first value of GROUP:NAME as a count: integers read unsigned (the C3D format
+        extends the 16-bit counts to 0..65535), a float one must be a whole number."""
+        gid = self.groups.get(group)
+        entry = self.entries.get((gid, name)) if gid is not None else None
+        value = self.first(group, name)
+        if entry is None or value is None:
+            return None
+        kind = entry[0]
+        if kind in (1, 2):
+            return int(value) % (256 if kind == 1 else 65536)
+        if not np.isfinite(value) or value < 0 or value != round(value) or value > 2**31:
+            raise DataError(f"{group}:{name} is {value:g}, not a count", field=f"{group}:{name}")
+        return int(value)
+
+    def long_word(self, group: str, name: str) -> int | None:
+        """A 32-bit count stored as two 16-bit words, low word first (TRIAL:ACTUAL_START_FIELD)."""
+        values = self.values(group, name)
+        if values is None or values.size < 2:
+            return None
+        low, high = (int(v) % 65536 for v in values[:2])
+        return low + 65536 * high
 
 
 def _c3d_layout(raw: bytes) -> _C3DLayout:
     """Check the header and the parameter section of a C3D file before ezc3d reads it.
 
     ezc3d trusts the file: a damaged parameter section or header can make it crash the process
-    (segmentation fault), hang or allocate without bound. This walks the same structures in
-    Python and refuses anything that does not hold together: every group and parameter record
-    must lie inside the parameter section (which ends where the data section begins), have a
-    known type and at most 7 dimensions, and point to the next record; the header's data block
-    must fit the file.
+    (segmentation fault), hang, allocate without bound, or silently return other numbers than
+    the file holds. This walks the same structures in Python and refuses what would do that,
+    and nothing else. The rules, in order (``tests/test_c3d_contract.py`` holds, for each, a file
+    that breaks it and shows what ezc3d does with that file):
+
+    1. the file holds a header and a parameter block, and its key byte is 0x50;
+    2. the parameter section lies inside the file; its processor is Intel or DEC (ezc3d reads no
+       MIPS file);
+    3. the data section starts after the parameter section and inside the file, at the block
+       ``POINT:DATA_START`` gives when the file has it (ezc3d reads from the header's block);
+    4. every group and parameter record lies before the data section, has a group id, a known
+       type and at most 7 dimensions, and points forward to the next record; a zero name length
+       (or a zero pointer) ends the records, as in ezc3d;
+    5. the file holds 3D points, ``POINT:USED`` > 0; a file of force plates, analog channels or
+       rotations only is refused as such, never as damaged;
+    6. the data block holds the frames the parameter section describes: ``POINT:FRAMES``
+       frames of ``POINT:USED`` points and ``ANALOG:USED`` channels of ``ANALOG:RATE`` /
+       ``POINT:RATE`` samples (ezc3d returns, silently, the frames it could read from a shorter
+       block), or ends exactly after a whole frame short of them, off a block boundary (a
+       writer that stopped without updating the count: those frames are read, with a note); and
+       it is not instead the header's layout exactly while the parameter section's leaves bytes
+       over (ezc3d would read by a parameter section the data contradict);
+    7. when ezc3d reads analog channels: ``ANALOG:SCALE`` and ``ANALOG:OFFSET`` give a value per
+       channel and ``ANALOG:GEN_SCALE`` one (ezc3d indexes them unchecked, or assumes 1), and
+       the header's scale stores the samples as ``POINT:SCALE`` does (ezc3d takes the points'
+       storage from ``POINT:SCALE``, the analog samples' from the header).
+
+    Which part is believed follows *The C3D File Format User Guide* (Motion Lab Systems,
+    c3d.org). "Header Section": the header holds copies of parameters for simple utilities; the
+    location of the data and the other parameters are to be read from the parameter section.
+    "Notes for programmers - C3D Header" and "Maintaining C3D frame count compatibility": header
+    words 4 and 5 are the raw frame numbers of the capture, not the file's frame count. "Reading
+    the frame count": the count is ``POINT:FRAMES``; where that is 65535, ``POINT:LONG_FRAMES`` or
+    ``TRIAL:ACTUAL_START_FIELD`` .. ``ACTUAL_END_FIELD``. "The POINT group": ``POINT:USED`` = 0 says
+    the data section holds no 3D points. "Group format", "Parameter format" and "Notes for
+    Programmers - Parameters": the records, and the zero bytes after the last one. So where the
+    header disagrees with the parameter section (points, frame count or range, scale, rate,
+    analog samples per frame) and the data block holds what the parameter section describes,
+    the file is read by the parameter section, and each disagreement becomes a note
+    (:attr:`_C3DLayout.notes`, the recording's ``meta['notes']``, ``cleaning.json``'s notes).
 
     Raises
     ------
     DataError
-        Field ``C3D header`` or ``C3D parameters`` (or the ``GROUP:NAME`` involved).
+        Field ``C3D header`` or ``C3D parameters``, or the ``GROUP:NAME`` involved.
     """
     size = len(raw)
-    if size < 1024:
+    if size < 2 * _BLOCK:
         raise DataError(
             f"the file has {size} bytes, fewer than a C3D header and one parameter "
             f"block (1024); truncated or not a C3D file",
@@ -95,13 +237,13 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
             f"byte 2 of the header is {raw[1]}, not the C3D key 80 (0x50); not a C3D file", field="C3D header"
         )
     parameter_block = raw[0]
-    if parameter_block < 2 or (parameter_block - 1) * 512 + 4 > size:
+    if parameter_block < 2 or (parameter_block - 1) * _BLOCK + 4 > size:
         raise DataError(
             f"the header puts the parameter section at block {parameter_block}, "
             f"outside the file of {size} bytes",
             field="C3D header",
         )
-    start = (parameter_block - 1) * 512
+    start = (parameter_block - 1) * _BLOCK
     processor = raw[start + 3]
     if processor not in _C3D_PROCESSORS:
         raise DataError(
@@ -115,50 +257,230 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
             "file to Intel format (e.g. with Mokka or the vendor's software)",
             field="C3D parameters",
         )
-    n_points, analog_per_frame, first, last = struct.unpack_from("<4H", raw, 2)
-    data_block = struct.unpack_from("<H", raw, 16)[0]
-    sign_byte = raw[13] if processor == 85 else raw[15]  # DEC: sign in the first 16-bit word
-    float_storage = bool(sign_byte & 0x80)
-    if data_block <= parameter_block or (data_block - 1) * 512 > size:
+    header = _C3DHeader.read(raw, dec=processor == 85)
+    if header.data_block <= parameter_block or (header.data_block - 1) * _BLOCK > size:
         raise DataError(
-            f"the header puts the data at block {data_block}, which is not after "
+            f"the header puts the data at block {header.data_block}, which is not after "
             f"the parameter section (block {parameter_block}) and inside the file "
             f"({size} bytes)",
             field="C3D header",
         )
-    data_start = (data_block - 1) * 512
-    parameters = _c3d_walk_parameters(raw, start + 4, data_start)
-    if analog_per_frame:
-        _c3d_check_analog(raw, parameters, analog_per_frame)
+    data_start = (header.data_block - 1) * _BLOCK
+    walked = _c3d_walk_parameters(raw, start + 4, data_start)
+    parameters = _C3DParameters(raw, walked["groups"], walked["parameters"], dec=processor == 85)
+    declared_start = parameters.count("POINT", "DATA_START")
+    if declared_start and declared_start != header.data_block:  # 0: not given (ezc3d's default)
+        raise DataError(
+            f"the header puts the data at block {header.data_block} but POINT:DATA_START at block "
+            f"{declared_start}; ezc3d reads from the header's block, and the file does not say "
+            f"which is right; the file is damaged",
+            field="POINT:DATA_START",
+        )
+    n_points = parameters.count("POINT", "USED")
+    if not n_points:
+        raise DataError(_no_points_message(parameters, header, n_points), field="POINT:USED")
 
-    declared: int | None = None
-    if last < 65535:
-        if last < first:
+    channels = parameters.count("ANALOG", "USED") or 0
+    point_scale = parameters.first("POINT", "SCALE")
+    float_storage = point_scale is None or math.copysign(1.0, point_scale) < 0  # ezc3d: -1 if missing
+    rate = parameters.first("POINT", "RATE")
+    if rate is not None and rate != 0:
+        _parse_rate(rate, "POINT:RATE")
+    subframes = _ezc3d_subframes(parameters, header, rate) if channels else 0
+    n_frames, frames_field = _c3d_frame_count(parameters, header)
+    frame_bytes = (4 * n_points + channels * subframes) * (4 if float_storage else 2)
+    data_bytes = size - data_start
+    differs = _c3d_disagreements(
+        header, n_points, n_frames, frames_field, point_scale, rate, channels, subframes
+    )
+    need = n_frames * frame_bytes
+    header_need = None if header.n_frames is None else header.n_frames * header.frame_bytes()
+    header_fits = header_need is not None and header_need <= data_bytes
+    header_exact = header_need is not None and 0 <= data_bytes - header_need < _BLOCK
+    described = (
+        f"{n_frames} frames ({frames_field}) of {n_points} points"
+        + (f" and {channels} x {subframes} analog samples" if channels else "")
+        + f", {frame_bytes} bytes each"
+    )
+    disagree = ", ".join(dict.fromkeys(f for f, _ in differs))
+    if need > data_bytes:
+        if differs and header_fits:
             raise DataError(
-                f"the header's last frame {last} is before its first frame {first}", field="C3D header"
+                f"the parameter section describes {described}, more than the data block's "
+                f"{data_bytes} bytes, which hold the header's layout instead; the two disagree on "
+                f"{disagree}; the file is damaged",
+                field=differs[0][0],
             )
-        declared = last - first + 1
-        frame_bytes = (4 * n_points + analog_per_frame) * (4 if float_storage else 2)
-        if declared * frame_bytes > size - data_start:
-            held = (size - data_start) // frame_bytes if frame_bytes else 0
+        held = data_bytes // frame_bytes
+        if not (held and data_bytes % frame_bytes == 0 and data_bytes % _BLOCK):
+            also = f" (nor the header's {header.n_frames})" if differs and header.n_frames is not None else ""
             raise DataError(
-                f"the header announces {declared} frames but the data block holds "
-                f"only {held}; the file is truncated",
+                f"the parameter section announces {n_frames} frames ({frames_field}) but the data "
+                f"block holds only {held}{also}; the file is truncated",
                 field="POINT:FRAMES",
             )
+        # the data end exactly after a whole frame, not on a 512-byte block as a finished C3D
+        # data section does: the writer stopped there without updating the count (ezc3d, too,
+        # reads these frames)
+        stopped = (
+            f"{frames_field} announces {n_frames} frames"
+            + (" as the header's frame range does" if header.n_frames == n_frames else "")
+            + f", but the data block ends exactly after {held} whole frames, without a partial "
+            f"frame or the padding to a 512-byte block: the {held} frames the file holds are read; "
+            f"if the recording was longer, its end is missing from the file"
+        )
+        n_frames, need = held, held * frame_bytes
+    else:
+        stopped = None
+    if differs and data_bytes - need >= _BLOCK and header_exact:
+        raise DataError(
+            f"the data block ({data_bytes} bytes) is the size of the header's layout "
+            f"({header.n_frames} frames of {header.frame_bytes()} bytes), not of the parameter "
+            f"section's ({described}, which leaves bytes over); the two disagree on {disagree}, and "
+            f"ezc3d would read by the parameter section; the file is damaged",
+            field=differs[0][0],
+        )
+    if channels:
+        _c3d_check_analog(parameters, channels)
+        if header.float_storage != float_storage:
+            raise DataError(
+                f"the header's scale {header.scale:g} stores the samples as "
+                f"{_storage(header.float_storage)}s but POINT:SCALE {_shown(point_scale)} as "
+                f"{_storage(float_storage)}s; ezc3d would read the points one way and the "
+                f"{channels} analog channels the other; the file is damaged",
+                field="POINT:SCALE",
+            )
+    notes = [f"{text}; read by the parameter section, as the C3D format prescribes" for _, text in differs]
+    if stopped:
+        notes.append(stopped)
+    if frames_field == _HEADER_RANGE:
+        notes.append(f"POINT:FRAMES is missing or 0: the header's frame range ({n_frames} frames) is read")
+    if rate is None or rate == 0:
+        notes.append(f"POINT:RATE is {_shown(rate)}: the header's rate {header.rate:g} Hz is used")
     return _C3DLayout(
-        _C3D_PROCESSORS[processor],
-        n_points,
-        analog_per_frame,
-        first,
-        last,
-        float_storage,
-        data_start,
-        declared,
+        _C3D_PROCESSORS[processor], n_points, n_frames, subframes, float_storage, data_start, tuple(notes)
     )
 
 
-_C3DParameters = dict[tuple[int, str], tuple[int, tuple[int, ...], int]]
+@dataclass(frozen=True)
+class _C3DLayout:
+    """What ezc3d will read from a C3D file, checked against its header and its data block."""
+
+    processor: str
+    n_points: int  # POINT:USED
+    n_frames: int  # by the parameter section (POINT:FRAMES, POINT:LONG_FRAMES or TRIAL)
+    analog_subframes: int  # analog samples per channel per frame, as ezc3d reads them
+    float_storage: bool
+    data_start: int  # byte offset of the data section
+    notes: tuple[str, ...]  # where the header disagrees with the parameter section
+
+
+def _no_points_message(parameters: _C3DParameters, header: _C3DHeader, n_points: int | None) -> str:
+    """Why a file without 3D points is refused, and what it holds instead."""
+    held = []
+    channels = parameters.count("ANALOG", "USED")
+    analog_rate = parameters.first("ANALOG", "RATE")
+    if channels:
+        held.append(f"{channels} analog channels" + (f" at {analog_rate:g} Hz" if analog_rate else ""))
+    plates = parameters.count("FORCE_PLATFORM", "USED")
+    if plates:
+        held.append(f"{plates} force plate{'s' if plates > 1 else ''}")
+    rotations = parameters.count("ROTATION", "USED")
+    rotation_rate = parameters.first("ROTATION", "RATE")
+    if rotations:
+        held.append(
+            f"{rotations} rotations (segment poses, the ROTATION group)"
+            + (f" at {rotation_rate:g} Hz" if rotation_rate else "")
+        )
+    what = (
+        f"it holds {' and '.join(held)} instead"
+        if held
+        else "it holds no analog channels, force plates or rotations either"
+    )
+    if n_points is None:
+        source = (
+            "the file has no POINT group, which ezc3d reads as 0 points"
+            if not parameters.has_group("POINT")
+            else "the POINT group has no USED parameter, which ezc3d reads as 0"
+        )
+        what = f"{source}; {what}"
+    if header.n_points:
+        what += f" (the header's copy says {header.n_points} points; the parameter section is authoritative)"
+    return (
+        f"the C3D file holds no 3D points (POINT:USED = 0): {what}; armocap needs marker "
+        f"trajectories: export the markers into the C3D file, or use another recording of them"
+    )
+
+
+def _c3d_frame_count(parameters: _C3DParameters, header: _C3DHeader) -> tuple[int, str]:
+    """The frame count and the parameter it comes from ("Reading the frame count")."""
+    frames = parameters.count("POINT", "FRAMES")
+    if frames == 65535:
+        long_frames = parameters.first("POINT", "LONG_FRAMES")
+        if long_frames is not None:
+            return parameters.count("POINT", "LONG_FRAMES") or 0, "POINT:LONG_FRAMES"
+        first = parameters.long_word("TRIAL", "ACTUAL_START_FIELD")
+        last = parameters.long_word("TRIAL", "ACTUAL_END_FIELD")
+        if first is not None and last is not None and last >= first:
+            return last - first + 1, "TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD"
+    if frames:
+        return frames, "POINT:FRAMES"
+    if header.n_frames is None:  # ezc3d, too, takes the header's range when POINT:FRAMES is 0
+        raise DataError(
+            f"POINT:FRAMES is missing or 0 and the header's frame range {header.first_frame}-"
+            f"{header.last_frame} gives no frame count; the file is damaged",
+            field="POINT:FRAMES",
+        )
+    return header.n_frames, _HEADER_RANGE
+
+
+def _c3d_disagreements(
+    header: _C3DHeader,
+    n_points: int,
+    n_frames: int,
+    frames_field: str,
+    point_scale: float | None,
+    rate: float | None,
+    channels: int,
+    subframes: int,
+) -> list[tuple[str, str]]:
+    """(field, what differs) for each header value that disagrees with the parameter section."""
+    out = []
+    if header.n_points != n_points:
+        out.append(("POINT:USED", f"the header announces {header.n_points} points, POINT:USED {n_points}"))
+    saturated = header.last_frame == 65535 and n_frames >= 65535 - header.first_frame + 1
+    if frames_field != _HEADER_RANGE and header.n_frames != n_frames and not saturated:
+        implied = "no frame count" if header.n_frames is None else f"{header.n_frames} frames"
+        out.append(
+            (
+                frames_field.split("..")[0],
+                f"the header's frame range {header.first_frame}-{header.last_frame} ({implied}) "
+                f"disagrees with {frames_field} = {n_frames}",
+            )
+        )
+    if point_scale is not None and point_scale != header.scale:
+        out.append(
+            (
+                "POINT:SCALE",
+                f"the header's scale {header.scale:g} ({_storage(header.float_storage)}) disagrees "
+                f"with POINT:SCALE {point_scale:g} ({_storage(math.copysign(1.0, point_scale) < 0)})",
+            )
+        )
+    if rate and not abs(rate - header.rate) <= 1e-6 * abs(rate):
+        out.append(
+            ("POINT:RATE", f"the header's rate {header.rate:g} Hz disagrees with POINT:RATE {rate:g} Hz")
+        )
+    if channels * subframes != header.analog_per_frame or (channels and subframes != header.subframes):
+        field = "ANALOG:RATE" if header.analog_per_frame == channels * header.subframes else "ANALOG:USED"
+        out.append(
+            (
+                field,
+                f"the header announces {header.analog_per_frame} analog samples per frame "
+                f"({header.subframes} per channel), the parameter section {channels} channels "
+                f"(ANALOG:USED) x {subframes} (ANALOG:RATE / POINT:RATE)",
+            )
+        )
+    return out
 
 
 def _printable(text: str, limit: int = 40) -> str:
@@ -167,7 +489,7 @@ def _printable(text: str, limit: int = 40) -> str:
     return shown if len(shown) <= limit else shown[: limit - 3] + "..."
 
 
-def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DParameters]:
+def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, Any]:
     """Walk the group and parameter records from ``position``; all must lie before ``end``.
 
     The records end at a zero name length (the section's unused bytes are zeros), which may be
@@ -178,10 +500,10 @@ def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DP
     dict
         ``'groups'``: group name (upper case) -> group id; ``'parameters'``: (group id,
         parameter name in upper case) -> (type, dimensions, byte offset of the values). Read
-        values with :func:`_c3d_parameter_values`.
+        values through :class:`_C3DParameters`.
     """
     groups: dict[int, str] = {}
-    found: _C3DParameters = {}
+    found: _ParameterIndex = {}
 
     def done() -> dict[str, Any]:
         return {"groups": {name: gid for gid, name in groups.items()}, "parameters": found}
@@ -193,7 +515,7 @@ def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DP
                 field="C3D parameters",
             )
         n_chars = struct.unpack_from("<b", raw, position)[0]
-        if n_chars == 0:  # the end record is one byte: it may be the last before the data
+        if n_chars == 0:
             return done()
         if position + 2 > end:
             raise DataError(
@@ -253,41 +575,34 @@ def _c3d_walk_parameters(raw: bytes, position: int, end: int) -> dict[str, _C3DP
     raise DataError("the parameter section does not end", field="C3D parameters")
 
 
-def _c3d_parameter_values(raw: bytes, walked: dict[str, Any], group: str, name: str) -> np.ndarray | None:
-    """Numeric values of GROUP:NAME (float64, flattened), or None when absent or textual."""
-    gid = walked["groups"].get(group)
-    entry = walked["parameters"].get((gid, name)) if gid is not None else None
-    if entry is None or entry[0] == -1:
-        return None
-    kind, dims, offset = entry
-    count = int(np.prod(dims)) if dims else 1
-    dtype = {1: "<i1", 2: "<i2", 4: "<f4"}[kind]
-    return np.frombuffer(raw, dtype=dtype, count=count, offset=offset).astype(np.float64)
+def _ezc3d_subframes(parameters: _C3DParameters, header: _C3DHeader, rate: float | None) -> int:
+    """The analog samples per channel per frame ezc3d reads: ANALOG:RATE / POINT:RATE
+    (truncated), 1 when POINT:RATE is 0 or missing."""
+    analog_rate = parameters.first("ANALOG", "RATE") or 0.0
+    if not rate:
+        return 1
+    ratio = analog_rate / rate
+    if not np.isfinite(ratio) or ratio < 0 or ratio > 65535:
+        raise DataError(
+            f"ANALOG:RATE {analog_rate:g} Hz / POINT:RATE {rate:g} Hz is not a number of analog "
+            f"samples per frame; the file is damaged",
+            field="ANALOG:RATE",
+        )
+    if header.subframes == 1 and int(ratio) != 1 and parameters.has_group("SHADOW"):
+        return 1  # ezc3d keeps the header's 1 for SHADOW's files, which leave ANALOG:RATE unset
+    return int(ratio)
 
 
-def _c3d_check_analog(raw: bytes, walked: dict[str, Any], analog_per_frame: int) -> None:
-    """Check that ANALOG:USED, SCALE, OFFSET and GEN_SCALE describe the header's analog data.
+def _c3d_check_analog(parameters: _C3DParameters, channels: int) -> None:
+    """Check that ANALOG:SCALE, OFFSET and GEN_SCALE describe the ``channels`` ezc3d reads.
 
-    ezc3d indexes the scale and offset of every channel without checking that they exist.
+    ezc3d indexes the scale and offset of every channel without checking that they exist, and
+    assumes a general scale of 1 where the file gives none.
     """
-    used = _c3d_parameter_values(raw, walked, "ANALOG", "USED")
-    if used is None or used.size == 0 or used[0] < 1:
-        raise DataError(
-            f"the header announces {analog_per_frame} analog samples per frame but "
-            f"ANALOG:USED does not give a channel count",
-            field="ANALOG:USED",
-        )
-    channels = int(used[0])
-    if analog_per_frame % channels:
-        raise DataError(
-            f"the header's {analog_per_frame} analog samples per frame are not a "
-            f"multiple of ANALOG:USED = {channels}",
-            field="ANALOG:USED",
-        )
     for name in ("SCALE", "OFFSET"):
         total, index = 0, 1
         while True:
-            values = _c3d_parameter_values(raw, walked, "ANALOG", name if index == 1 else f"{name}{index}")
+            values = parameters.values("ANALOG", name if index == 1 else f"{name}{index}")
             if values is None:
                 break
             total += values.size
@@ -296,7 +611,7 @@ def _c3d_check_analog(raw: bytes, walked: dict[str, Any], analog_per_frame: int)
             raise DataError(
                 f"ANALOG:{name} gives {total} values for {channels} analog channels", field=f"ANALOG:{name}"
             )
-    gen_scale = _c3d_parameter_values(raw, walked, "ANALOG", "GEN_SCALE")
+    gen_scale = parameters.values("ANALOG", "GEN_SCALE")
     if gen_scale is None or gen_scale.size == 0:
         raise DataError("ANALOG:GEN_SCALE is missing", field="ANALOG:GEN_SCALE")
 
@@ -315,9 +630,21 @@ def _read_c3d(path: Path) -> Recording:
 
     labels = _c3d_strings(c3d, "POINT", "LABELS")
     points = np.asarray(c3d["data"]["points"], dtype=np.float64)
+    residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=np.float64)
+    analogs = np.asarray(c3d["data"]["analogs"], dtype=np.float64)
+    # ezc3d reads up to the end of the file where POINT:FRAMES is 65535 (or above 32767): keep
+    # the frames the parameter section announces, which the data block was seen to hold
+    points, residuals = points[:, :, : layout.n_frames], residuals[:, :, : layout.n_frames]
+    analogs = analogs[:, :, : layout.n_frames * layout.analog_subframes]
     n_points, n_frames = points.shape[1], points.shape[2]
-    if n_points == 0:
-        raise DataError("the C3D file holds no 3D points", field="POINT:USED")
+    if n_points != layout.n_points or n_frames != layout.n_frames:
+        raise DataError(
+            f"ezc3d read {n_points} points x {n_frames} frames where the parameter section "
+            f"announces {layout.n_points} x {layout.n_frames}",
+            field="POINT:FRAMES",
+        )
+    if n_frames == 0:
+        raise DataError("the C3D file holds no frames", field="POINT:FRAMES")
     if len(labels) < n_points:
         raise DataError(f"{n_points} points but only {len(labels)} labels", field="POINT:LABELS")
     labels = labels[:n_points]
@@ -334,20 +661,7 @@ def _read_c3d(path: Path) -> Recording:
         rate_value if rate_value is not None else c3d["header"]["points"]["frame_rate"], "POINT:RATE"
     )
 
-    # ezc3d silently returns the frames it could read from a cut data block (and adjusts the
-    # header and POINT:FRAMES it returns): compare with the frame count the file's header declares
-    expected = layout.declared_frames
-    if expected is not None and n_frames < expected:
-        raise DataError(
-            f"the header announces {expected} frames but the data block holds "
-            f"only {n_frames}; the file is truncated",
-            field="POINT:FRAMES",
-        )
-    if n_frames == 0:
-        raise DataError("the C3D file holds no frames", field="POINT:FRAMES")
-
     xyz = points[:3].transpose(2, 1, 0)  # (n_frames, n_points, 3)
-    residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=np.float64)
     occluded = (residuals[0].T < 0) if residuals.size else np.zeros(xyz.shape[:2], dtype=bool)
     occluded |= np.isnan(xyz).any(axis=2)
     inf_hits = np.argwhere(np.isinf(xyz).any(axis=2) & ~occluded)
@@ -360,7 +674,6 @@ def _read_c3d(path: Path) -> Recording:
     xyz_m = xyz * LENGTH_UNITS[units]
     _check_magnitude(xyz_m, labels, [f"frame {i}" for i in range(n_frames)])
 
-    analogs = np.asarray(c3d["data"]["analogs"], dtype=np.float64)
     scale = _c3d_number(c3d, "POINT", "SCALE")
     meta: dict[str, Any] = {
         "software": ", ".join(_c3d_strings(c3d, "MANUFACTURER", "SOFTWARE")) or None,
@@ -373,6 +686,7 @@ def _read_c3d(path: Path) -> Recording:
         "analog_rate": _c3d_number(c3d, "ANALOG", "RATE") if analogs.shape[1] else None,
         "analog_units": _c3d_strings(c3d, "ANALOG", "UNITS")[: analogs.shape[1]],
         "analog": analogs[0].T.copy() if analogs.shape[1] else np.empty((0, 0)),
+        "notes": list(layout.notes),
     }
     times = np.arange(n_frames, dtype=np.float64) / rate
     return Recording.from_arrays(

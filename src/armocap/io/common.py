@@ -90,7 +90,9 @@ class Recording:
     meta
         Anything else useful from the header (take name, software, rigid bodies, analog data...).
         ``meta['trial']`` is the trial name given to the reader, if any; ``meta['time_field']``
-        names the column or parameter the times come from (for messages).
+        names the column or parameter the times come from (for messages); ``meta['notes']``
+        (when present) lists what the file declares in two disagreeing ways and which was read,
+        for the cleaning summary.
     """
 
     data: pd.DataFrame

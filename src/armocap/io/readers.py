@@ -152,9 +152,11 @@ def read_recording(
 def describe(recording: Recording) -> list[str]:
     """Lines describing a recording: format, units, rate, duration, and each label's samples.
 
-    For each label: the samples missing, the times of its first and last sample (s from the
-    first sample of the file) and its median position (m), so that the labels, the window and
-    the vertical axis (the coordinate in which the shoulder is highest) can be chosen.
+    The reader's notes (``meta['notes']``: what the file says in two ways, and which was read)
+    follow the rate. For each label: the samples missing, the times of its first and last
+    sample (s from the first sample of the file) and its median position (m), so that the
+    labels, the window and the vertical axis (the coordinate in which the shoulder is highest)
+    can be chosen.
     """
     times = recording.times()
     t0 = float(times[0])
@@ -167,9 +169,12 @@ def describe(recording: Recording) -> list[str]:
         f"units: {recording.source_units} (read as metres)",
         f"rate: {recording.rate:g} Hz, {recording.n_frames} frames, "
         f"{float(times[-1]) - t0:.3f} s (the file's clock starts at {t0:g} s)",
-        f"labels ({len(recording.labels)}): samples missing, first and last sample present (s "
-        f"from the first sample), median x y z (m):",
     ]
+    lines += [f"note: {note}" for note in recording.meta.get("notes", [])]
+    lines.append(
+        f"labels ({len(recording.labels)}): samples missing, first and last sample present (s "
+        f"from the first sample), median x y z (m):"
+    )
     width = max(len(label) for label in recording.labels)
     for j, label in enumerate(recording.labels):
         seen = np.flatnonzero(present[:, j])

@@ -945,6 +945,7 @@ def clean_recording(
     ctx = _Pass(times, first_w, last_w, rec.rate, trial, settings, report)
     resolved, label_notes = _resolve_labels(rec, trial)
     report.labels = dict(resolved)
+    report.notes.extend(f"recording: {note}" for note in rec.meta.get("notes", []))
     report.notes.extend(label_notes)
     window_t, correction = _window_times(times, first_w, last_w, rec, trial)
     if correction:
