@@ -992,3 +992,50 @@ def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():
     raw = bytes([0x80, 0x40, 0, 0, 0x00, 0xC0, 0, 0, 0xC8, 0x43, 0, 0])
     np.testing.assert_array_equal(_c3d_floats(raw, 0, 3, dec=True), [1.0, -0.5, 100.0])
     np.testing.assert_array_equal(_c3d_floats(struct.pack("<2f", 1.0, -0.5), 0, 2, dec=False), [1.0, -0.5])
+
+
+def trc_with_header(tmp_path: Path, name: str, first: str, values: str, *, crlf: bool = False) -> Path:
+    """A TRC written by armocap (41 markers, 238 frames at 100 Hz, mm) with its first line and
+    its values line replaced (the names line is the writer's: tab-separated)."""
+    n = 238
+    t = np.arange(n) / RATE
+    positions = {
+        f"M{i:02d}": np.column_stack([0.1 * i + 0.01 * np.sin(t), 1.0 + 0.01 * np.cos(t), 0.2 + 0 * t])
+        for i in range(41)
+    }
+    path = tmp_path / name
+    write_trc(path, t, positions, rate=RATE)
+    lines = path.read_text().split("\n")
+    lines[0], lines[2] = first, values
+    path.write_bytes(("\r\n" if crlf else "\n").join(lines).encode())
+    return path
+
+
+@pytest.mark.parametrize(
+    ("first", "values", "crlf"),
+    [
+        # older Motion Analysis export (OpenSim's Rajagopal walking data): a first line separated
+        # by spaces, values separated by two tabs
+        ("PathFileType 4 (X/Y/Z) walk.trc", "100.0\t\t100.0\t\t238\t\t41\t\tmm\t100.0\t1\t238", False),
+        ("PathFileType 4 (X/Y/Z) walk.trc", "100.0\t\t100.0\t\t238\t\t41\t\tmm\t100.0\t1\t238", True),
+        ("PathFileType\t4\t(X/Y/Z)\twalk.trc", "100.0\t100.0\t238\t41\tmm\t100.0\t1\t238\t", True),
+        ("PathFileType  4\t(X/Y/Z) walk.trc", "100.0 100.0  238\t41\tmm\t100.0\t1\t238", False),
+    ],
+    ids=["double tabs, spaces in line 1", "double tabs, CRLF", "trailing tab, CRLF", "mixed spaces and tabs"],
+)
+def test_trc_header_values_are_matched_to_their_names(tmp_path, first, values, crlf):
+    recording = read_recording(trc_with_header(tmp_path, "walk.trc", first, values, crlf=crlf))
+    assert recording.rate == 100.0 and recording.n_frames == 238 and len(recording.labels) == 41
+    assert recording.source_units == "mm" and recording.labels[0] == "M00" and recording.labels[-1] == "M40"
+    assert recording.meta["header"]["NumFrames"] == "238" and recording.meta["orig_num_frames"] == "238"
+    np.testing.assert_allclose(recording.positions(["M40"])[0, 0], [4.0, 1.01, 0.2], atol=TEXT_TOL)
+
+
+def test_trc_header_whose_names_and_values_cannot_be_matched_names_both_lines(tmp_path):
+    path = trc_with_header(
+        tmp_path, "short.trc", "PathFileType 4 (X/Y/Z) short.trc", "100.0\t\t100.0\t\t238\t\t41"
+    )
+    error = expect_error(path, "TRC header", match="cannot be matched")
+    text = str(error)
+    assert "8 names (line 2: 'DataRate<TAB>CameraRate<TAB>NumFrames" in text
+    assert "4 values (line 3: '100.0<TAB><TAB>100.0<TAB><TAB>238<TAB><TAB>41')" in text

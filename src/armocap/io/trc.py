@@ -42,8 +42,48 @@ def _tab_cells(line: str) -> list[str]:
     return line.split("\t") if "\t" in line else line.split()
 
 
+def _shown_line(line: str, limit: int = 80) -> str:
+    """A header line for a message: tabs shown as <TAB>, at most ``limit`` characters."""
+    shown = line.rstrip("\r\n").replace("\t", "<TAB>")
+    return shown if len(shown) <= limit else shown[: limit - 3] + "..."
+
+
+def _header_pairs(names_line: str, values_line: str) -> dict[str, str]:
+    """Match the values line of a TRC header to its names line, by name.
+
+    As OpenSim's TRC reader does, both lines are split into white-space separated tokens (tabs,
+    repeated tabs and spaces alike) and the n-th value belongs to the n-th name, so an older
+    Motion Analysis export that separates its values by two tabs reads like any other. A values
+    line with an empty field (two tabs around nothing, where the names line has one) has fewer
+    tokens than names: it is then matched by tab-separated cells, if the two lines have as
+    many. Otherwise the names and values cannot be matched and the header is refused.
+    """
+    names = names_line.split()
+    values = values_line.split()
+    if len(values) == len(names):
+        return dict(zip(names, values))
+    name_cells = [c.strip() for c in names_line.rstrip("\r\n").split("\t")]
+    value_cells = [c.strip() for c in values_line.rstrip("\r\n").split("\t")]
+    while name_cells and not name_cells[-1]:  # some writers end a line with a tab
+        name_cells.pop()
+    while len(value_cells) > len(name_cells) and not value_cells[-1]:
+        value_cells.pop()
+    if "\t" in names_line and all(name_cells) and len(value_cells) == len(name_cells):
+        return dict(zip(name_cells, value_cells))
+    raise DataError(
+        f"the TRC header's {len(names)} names (line 2: '{_shown_line(names_line)}') and "
+        f"{len(values)} values (line 3: '{_shown_line(values_line)}') cannot be matched, by "
+        f"white space nor by tabs; export the file again",
+        field="TRC header",
+    )
+
+
 def _read_trc(path: Path) -> Recording:
-    """Read an OpenSim / Motion Analysis TRC file (``PathFileType 4``)."""
+    """Read an OpenSim / Motion Analysis TRC file (``PathFileType 4``).
+
+    The header's names (line 2) and values (line 3) are matched by name (:func:`_header_pairs`);
+    the first line may be separated by spaces or tabs; line ends may be CRLF.
+    """
     text = _read_text(path)
     lines = text.splitlines()
     first = lines[0].strip()
@@ -57,18 +97,14 @@ def _read_trc(path: Path) -> Recording:
             "the TRC header is cut: it needs 5 lines (PathFileType, keys, values, marker names, X/Y/Z)",
             field="PathFileType",
         )
-    keys = [c.strip() for c in _tab_cells(lines[1])]
-    values = [c.strip() for c in _tab_cells(lines[2])]
-    while keys and not keys[-1]:  # some writers end the key line with a tab
-        keys.pop()
-    if "DataRate" not in keys or len(values) < len(keys):
+    if "DataRate" not in lines[1].split():
         delimiter = " (the file seems comma-separated; TRC is tab-separated)" if "," in lines[1] else ""
         raise DataError(
             f"malformed TRC header: line 2 must name DataRate, CameraRate, NumFrames, "
             f"NumMarkers, Units ... and line 3 give their values{delimiter}",
             field="DataRate",
         )
-    header = dict(zip(keys, values))
+    header = _header_pairs(lines[1], lines[2])
     if not header.get("Units"):
         raise DataError("the TRC header has no 'Units' value", field="Units")
     units = _unit_from_name(header["Units"], _UNIT_NAMES, "Units")
