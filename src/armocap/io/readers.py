@@ -10,9 +10,12 @@ Four formats are read into one tidy table (:class:`Recording`):
     ``Mean Marker Error``, ``Marker Quality``), the axis row ``Frame,Time (Seconds),X,Y,Z,...``
     and the data rows; occluded samples are empty cells.
 ``c3d``
-    C3D (integer or float storage), read with :mod:`ezc3d`.
+    C3D (integer or float storage), read with :mod:`ezc3d` once its header and parameter
+    section are checked; by the parameter section where the header disagrees with it
+    (:func:`armocap.io.c3d._c3d_layout`, after *The C3D File Format User Guide*).
 ``trc``
-    OpenSim / Motion Analysis TRC (``PathFileType 4``), tab-separated.
+    OpenSim / Motion Analysis TRC (``PathFileType 4``): tab-separated rows, the header's values
+    matched to its names by white-space tokens.
 ``vicon_csv``
     Vicon Nexus CSV export, its 'Trajectories' section (``Subject:Marker`` labels, a units
     row); never chosen from the extension, which ``.csv`` gives to ``optitrack_csv``.
