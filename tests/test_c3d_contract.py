@@ -200,6 +200,13 @@ CASES: list[tuple[str, str, Damage, str | Callable[[bytes], str], str]] = [
         "which hold the header's layout instead",
     ),
     (
+        "6 POINT:FRAMES and the header's range lowered apart",
+        "plain",
+        lambda r: u.header_words(u.set_parameter(r, "POINT", "FRAMES", 30), last=45),
+        "POINT:FRAMES",
+        "holds neither the parameter section's layout",
+    ),
+    (
         "6 POINT:USED lowered",
         "plain",
         lambda r: u.set_parameter(r, "POINT", "USED", 5),
@@ -283,6 +290,7 @@ OBSERVED = {
     "6 data cut inside a frame": "wrong",
     "6 POINT:FRAMES lowered": "wrong",
     "6 POINT:FRAMES raised": "wrong",
+    "6 POINT:FRAMES and the header's range lowered apart": "wrong",
     "6 POINT:USED lowered": "wrong",
     "6 ANALOG:USED raised": "wrong",
     "6 no frame count": "wrong",

@@ -899,6 +899,28 @@ def test_c3d_data_block_that_contradicts_the_parameter_section_is_refused_naming
     )
 
 
+def test_c3d_data_block_that_matches_neither_header_nor_parameters_is_refused(tmp_path):
+    """POINT:FRAMES 30, the header's frame range 1-45, the data block 60 frames: the data
+    confirm neither, so the parameter section is not believed (ezc3d would read 30 frames and
+    drop 30 without a word); the same file whose header agrees with POINT:FRAMES reads (the
+    two agree, and ezc3d reads what they say)."""
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    frame = 4 * 4 * len(LABELS)
+    assert len(raw) - u.data_start(raw) - N_FRAMES * frame < 512  # 60 frames and the padding
+    (tmp_path / "neither.c3d").write_bytes(
+        u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 30), last=45)
+    )
+    error = expect_error(tmp_path / "neither.c3d", "POINT:FRAMES", match="holds neither")
+    text = str(error)
+    assert "30 frames (POINT:FRAMES)" in text and "45 frames" in text, text
+    assert "disagree on POINT:FRAMES" in text and "the file is damaged" in text, text
+    (tmp_path / "agreeing.c3d").write_bytes(
+        u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 30), last=30)
+    )
+    recording = read_recording(tmp_path / "agreeing.c3d")
+    assert recording.n_frames == 30 and recording.meta["notes"] == []
+
+
 def test_c3d_parameter_section_that_ends_on_the_byte_before_the_data_reads(tmp_path):
     """Kistler's export ends its parameter records with a zero name length on the last byte
     before the data: a valid end (ezc3d reads such a file, and writes one here), which the

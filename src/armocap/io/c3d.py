@@ -198,9 +198,11 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
        frames of ``POINT:USED`` points and ``ANALOG:USED`` channels of ``ANALOG:RATE`` /
        ``POINT:RATE`` samples (ezc3d returns, silently, the frames it could read from a shorter
        block), or ends exactly after a whole frame short of them, off a block boundary (a
-       writer that stopped without updating the count: those frames are read, with a note); and
-       it is not instead the header's layout exactly while the parameter section's leaves bytes
-       over (ezc3d would read by a parameter section the data contradict);
+       writer that stopped without updating the count: those frames are read, with a note);
+       and where the header disagrees with the parameter section, the data block is the
+       parameter section's layout, with at most the padding to a 512-byte block over (ezc3d
+       would read by a parameter section the data contradict, be they the header's layout or
+       neither's);
     7. when ezc3d reads analog channels: ``ANALOG:SCALE`` and ``ANALOG:OFFSET`` give a value per
        channel and ``ANALOG:GEN_SCALE`` one (ezc3d indexes them unchecked, or assumes 1), and
        the header's scale stores the samples as ``POINT:SCALE`` does (ezc3d takes the points'
@@ -332,12 +334,26 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
         n_frames, need = held, held * frame_bytes
     else:
         stopped = None
-    if differs and data_bytes - need >= _BLOCK and header_exact:
+    leftover = data_bytes - need
+    if differs and leftover >= _BLOCK:  # more than the padding to a block: the data confirm neither
+        if header_exact:
+            raise DataError(
+                f"the data block ({data_bytes} bytes) is the size of the header's layout "
+                f"({header.n_frames} frames of {header.frame_bytes()} bytes), not of the parameter "
+                f"section's ({described}, which leaves bytes over); the two disagree on {disagree}, "
+                f"and ezc3d would read by the parameter section; the file is damaged",
+                field=differs[0][0],
+            )
+        header_layout = (
+            "which gives no frame count"
+            if header.n_frames is None
+            else f"{header.n_frames} frames of {header.frame_bytes()} bytes, {header_need} bytes"
+        )
         raise DataError(
-            f"the data block ({data_bytes} bytes) is the size of the header's layout "
-            f"({header.n_frames} frames of {header.frame_bytes()} bytes), not of the parameter "
-            f"section's ({described}, which leaves bytes over); the two disagree on {disagree}, and "
-            f"ezc3d would read by the parameter section; the file is damaged",
+            f"the data block ({data_bytes} bytes) holds neither the parameter section's layout "
+            f"({described}, {need} bytes: {leftover} bytes over, more than the padding to a "
+            f"512-byte block) nor the header's ({header_layout}); the two disagree on {disagree}, "
+            f"and ezc3d would read by the parameter section; the file is damaged",
             field=differs[0][0],
         )
     if channels:
