@@ -228,6 +228,20 @@ CASES: list[tuple[str, str, Damage, str | Callable[[bytes], str], str]] = [
         "gives no frame count",
     ),
     (
+        "6 POINT:SCALE 0",
+        "plain",
+        lambda r: u.set_parameter(r, "POINT", "SCALE", 0.0),
+        "POINT:SCALE",
+        "every coordinate would be 0",
+    ),
+    (
+        "6 POINT:SCALE -0",
+        "plain",
+        lambda r: u.set_parameter(r, "POINT", "SCALE", -0.0),
+        "POINT:SCALE",
+        "every coordinate would be 0",
+    ),
+    (
         "6 POINT:RATE negative",
         "plain",
         lambda r: u.set_parameter(r, "POINT", "RATE", -100.0),
@@ -269,6 +283,13 @@ CASES: list[tuple[str, str, Damage, str | Callable[[bytes], str], str]] = [
         "POINT:SCALE",
         "read the points one way and the 2 analog channels the other",
     ),
+    (
+        "7 header's scale -0, POINT:SCALE floats",
+        "analog",
+        lambda r: u.header_words(r, scale=-0.0),
+        "POINT:SCALE",
+        "read the points one way and the 2 analog channels the other",
+    ),
 ]
 
 
@@ -294,12 +315,15 @@ OBSERVED = {
     "6 POINT:USED lowered": "wrong",
     "6 ANALOG:USED raised": "wrong",
     "6 no frame count": "wrong",
+    "6 POINT:SCALE 0": "wrong",
+    "6 POINT:SCALE -0": "wrong",
     "6 POINT:RATE negative": "wrong",
     "6 ANALOG:RATE negative": "error",
     "7 ANALOG:SCALE renamed": "crash",
     "7 ANALOG:OFFSET renamed": "crash",
     "7 ANALOG:GEN_SCALE renamed": "wrong",
     "7 header stores integers, POINT:SCALE floats": "wrong",
+    "7 header's scale -0, POINT:SCALE floats": "wrong",
 }
 """What ezc3d 1.7.2 does with each file, for the reader: the test asserts only that ezc3d does not
 read it right, as another ezc3d version may fail another way."""

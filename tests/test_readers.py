@@ -921,6 +921,42 @@ def test_c3d_data_block_that_matches_neither_header_nor_parameters_is_refused(tm
     assert recording.n_frames == 30 and recording.meta["notes"] == []
 
 
+@pytest.mark.parametrize("integer", [False, True])
+@pytest.mark.parametrize("zero", [0.0, -0.0], ids=["0", "-0"])
+def test_c3d_point_scale_of_zero_is_refused(tmp_path, integer, zero):
+    """ezc3d reads the points as floats where POINT:SCALE < 0 and as integers times POINT:SCALE
+    otherwise: a scale of 0, of either sign, makes every coordinate 0."""
+    import ezc3d
+
+    raw = c3d_of_trajectory(tmp_path, "good.c3d", integer=integer)
+    zeroed = u.set_parameter(raw, "POINT", "SCALE", zero)
+    written = struct.unpack_from("<f", zeroed, u.record(raw, "POINT", "SCALE").values)[0]
+    assert written == 0 and np.signbit(written) == np.signbit(zero)
+    (tmp_path / "zero.c3d").write_bytes(zeroed)
+    points = ezc3d.c3d(str(tmp_path / "zero.c3d"))["data"]["points"][:3]
+    assert np.all(points == 0)  # what ezc3d would return
+    expect_error(tmp_path / "zero.c3d", "POINT:SCALE", match=f"POINT:SCALE is {zero:g}: ")
+    error = expect_error(tmp_path / "zero.c3d", "POINT:SCALE", match="every coordinate would be 0")
+    assert "damaged" in str(error)
+
+
+def test_c3d_header_scale_of_minus_zero_stores_analog_samples_as_integers_as_ezc3d_reads_them(tmp_path):
+    """ezc3d takes the analog samples' storage from the header's scale, float only where it is
+    below 0: -0.0 says integers, which POINT:SCALE -1 (floats) contradicts; the file is refused
+    as any whose header and POINT:SCALE store the samples differently."""
+    t, positions = trajectory()
+    analog = np.sin(np.arange(10 * N_FRAMES)[:, None] / 9.0 + np.arange(2))
+    write_c3d(tmp_path / "analog.c3d", t, positions, rate=RATE, analog=analog, analog_rate=10 * RATE)
+    raw = (tmp_path / "analog.c3d").read_bytes()
+    assert read_recording(tmp_path / "analog.c3d").meta["notes"] == []
+    (tmp_path / "minus_zero.c3d").write_bytes(u.header_words(raw, scale=-0.0))
+    expect_error(
+        tmp_path / "minus_zero.c3d",
+        "POINT:SCALE",
+        match="the header's scale -0 stores the samples as integers but POINT:SCALE -1 as floats",
+    )
+
+
 def test_c3d_parameter_section_that_ends_on_the_byte_before_the_data_reads(tmp_path):
     """Kistler's export ends its parameter records with a zero name length on the last byte
     before the data: a valid end (ezc3d reads such a file, and writes one here), which the

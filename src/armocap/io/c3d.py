@@ -105,7 +105,7 @@ class _C3DHeader:
 
     @property
     def float_storage(self) -> bool:
-        return math.copysign(1.0, self.scale) < 0
+        return self.scale < 0  # as ezc3d decides the analog samples' storage: -0.0 is integer
 
     @property
     def n_frames(self) -> int | None:
@@ -194,7 +194,10 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
        (or a zero pointer) ends the records, as in ezc3d;
     5. the file holds 3D points, ``POINT:USED`` > 0; a file of force plates, analog channels or
        rotations only is refused as such, never as damaged;
-    6. the data block holds the frames the parameter section describes: ``POINT:FRAMES``
+    6. ``POINT:SCALE`` is a finite number other than 0, of either sign (as ezc3d reads it,
+       below 0 says float storage and anything else integers times the scale: every
+       coordinate would be 0); the data block holds the frames the parameter section
+       describes: ``POINT:FRAMES``
        frames of ``POINT:USED`` points and ``ANALOG:USED`` channels of ``ANALOG:RATE`` /
        ``POINT:RATE`` samples (ezc3d returns, silently, the frames it could read from a shorter
        block), or ends exactly after a whole frame short of them, off a block boundary (a
@@ -284,7 +287,15 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
 
     channels = parameters.count("ANALOG", "USED") or 0
     point_scale = parameters.first("POINT", "SCALE")
-    float_storage = point_scale is None or math.copysign(1.0, point_scale) < 0  # ezc3d: -1 if missing
+    if point_scale is not None and (point_scale == 0 or not math.isfinite(point_scale)):
+        # ezc3d stores floats where POINT:SCALE < 0, integers times POINT:SCALE otherwise
+        raise DataError(
+            f"POINT:SCALE is {point_scale:g}: ezc3d reads the points as integers times "
+            f"POINT:SCALE (floats only where it is below 0), so every coordinate would be "
+            f"{'0' if point_scale == 0 else 'nan'}; the file is damaged",
+            field="POINT:SCALE",
+        )
+    float_storage = point_scale is None or point_scale < 0  # as ezc3d: float below 0; -1 if missing
     rate = parameters.first("POINT", "RATE")
     if rate is not None and rate != 0:
         _parse_rate(rate, "POINT:RATE")
@@ -479,7 +490,7 @@ def _c3d_disagreements(
             (
                 "POINT:SCALE",
                 f"the header's scale {header.scale:g} ({_storage(header.float_storage)}) disagrees "
-                f"with POINT:SCALE {point_scale:g} ({_storage(math.copysign(1.0, point_scale) < 0)})",
+                f"with POINT:SCALE {point_scale:g} ({_storage(point_scale < 0)})",
             )
         )
     if rate and not abs(rate - header.rate) <= 1e-6 * abs(rate):
@@ -694,7 +705,7 @@ def _read_c3d(path: Path) -> Recording:
     meta: dict[str, Any] = {
         "software": ", ".join(_c3d_strings(c3d, "MANUFACTURER", "SOFTWARE")) or None,
         "point_scale": scale,
-        "storage": "integer" if scale is not None and scale > 0 else "float",
+        "storage": _storage(layout.float_storage),
         "first_frame": int(c3d["header"]["points"]["first_frame"]),
         "time_field": "POINT:RATE",  # t = frame / rate
         "n_occluded": int(occluded.sum()),
