@@ -113,10 +113,12 @@ def ezc3d_file(
     analog_rate: float = 1000.0,
     plates: int = 0,
     padding: int = 0,
+    extra: dict[tuple[str, str], list[float]] | None = None,
 ) -> bytes:
     """Write a float C3D with ezc3d (points on a known ramp, analog channels of known values)
     and return its bytes. ``padding`` characters more in three MANUFACTURER parameters move the
-    end of the parameter section by as many bytes."""
+    end of the parameter section by as many bytes; ``extra`` adds (GROUP, NAME) -> values
+    parameters (ezc3d stores numbers as floats: see :func:`retyped`)."""
     import ezc3d
 
     c3d = ezc3d.c3d()
@@ -137,6 +139,8 @@ def ezc3d_file(
     if plates:
         c3d["parameters"]["FORCE_PLATFORM"]["USED"]["value"] = [plates]
     c3d.add_parameter("MANUFACTURER", "SOFTWARE", ["test"])
+    for (group, name), values in (extra or {}).items():
+        c3d.add_parameter(group, name, list(values))
     for k in range(3):  # each at most 255 characters (a dimension is one byte)
         c3d.add_parameter("MANUFACTURER", f"NOTE{k}", ["x" * (1 + min(254, max(0, padding - 254 * k)))])
     c3d.write(str(path))
@@ -161,3 +165,26 @@ def without_points(raw: bytes, *, rotations: int = 0) -> bytes:
     if rotations:
         out = set_parameter(out, "ROTATION", "USED", rotations)
     return out
+
+
+def retyped(raw: bytes, group: str, name: str, kind: int) -> bytes:
+    """``raw`` with the numeric parameter GROUP:NAME stored as another type (1 byte, 2 int16,
+    4 float32), its values unchanged: the record's pointer to the next grows by the bytes it
+    gains, and as many zero bytes at the end of the parameter section give way, so the records
+    after it and the data stay valid."""
+    r = record(raw, group, name)
+    count = int(np.prod(r.dims)) if r.dims else 1
+    letter = {1: "b", 2: "h", 4: "f"}
+    values = struct.unpack_from(f"<{count}{letter[r.kind]}", raw, r.values)
+    new = struct.pack(f"<{count}{letter[kind]}", *(float(v) if kind == 4 else int(v) for v in values))
+    grown = len(new) - count * abs(r.kind)
+    start = data_start(raw)
+    section = raw[(raw[0] - 1) * BLOCK : start]
+    free = len(section) - len(section.rstrip(b"\0"))
+    assert free > grown + 1, "no room in the parameter section"
+    link_at = r.offset + 2 + len(r.name)
+    link = struct.unpack_from("<h", raw, link_at)[0]
+    head = patched(raw[: r.values], (link_at, "<h", link + grown if link else 0), (link_at + 2, "<b", kind))
+    body = raw[r.values + count * abs(r.kind) : start]
+    body = body[: len(body) - grown] if grown >= 0 else body + bytes(-grown)
+    return head + new + body + raw[start:]

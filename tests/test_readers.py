@@ -1041,6 +1041,94 @@ def test_c3d_notes_reach_the_cleaning_summary(tmp_path):
     ), notes
 
 
+def counted_elsewhere(tmp_path: Path, *, long_frames=None, trial=None, last: int = 60) -> Path:
+    """60 frames of 6 points written by ezc3d, with POINT:FRAMES set to 65535 ("Reading the
+    frame count": the count is then POINT:LONG_FRAMES, a float, or the TRIAL range, two
+    16-bit words each, low word first) and the header's frame range 1-``last``."""
+    extra = {}
+    if long_frames is not None:
+        extra["POINT", "LONG_FRAMES"] = [float(long_frames)]
+    if trial is not None:
+        extra["TRIAL", "ACTUAL_START_FIELD"] = [trial[0] % 65536, trial[0] // 65536]
+        extra["TRIAL", "ACTUAL_END_FIELD"] = [trial[1] % 65536, trial[1] // 65536]
+    raw = u.ezc3d_file(tmp_path / "base.c3d", n_points=6, n_frames=60, extra=extra)
+    for name in ("ACTUAL_START_FIELD", "ACTUAL_END_FIELD") if trial is not None else ():
+        raw = u.retyped(raw, "TRIAL", name, 2)  # integers, as the format stores them
+    path = tmp_path / "counted.c3d"
+    path.write_bytes(u.header_words(u.set_parameter(raw, "POINT", "FRAMES", -1), last=last))  # 65535
+    return path
+
+
+@pytest.mark.parametrize(
+    ("long_frames", "trial"), [(60, None), (None, (1, 60)), (60, (1, 60)), (60, (70001, 70060))]
+)
+def test_c3d_frame_count_65535_is_read_from_long_frames_or_the_trial_range(tmp_path, long_frames, trial):
+    """Where POINT:FRAMES is 65535, POINT:LONG_FRAMES or the TRIAL range (here one starting past
+    65535, in two words) gives the count; read as ezc3d reads the file before the change."""
+    import ezc3d
+
+    path = counted_elsewhere(tmp_path, long_frames=long_frames, trial=trial)
+    want = ezc3d.c3d(str(tmp_path / "base.c3d"))["data"]["points"]
+    assert ezc3d.c3d(str(path))["data"]["points"].shape[2] > 60  # ezc3d alone reads the padding too
+    recording = read_recording(path)
+    assert recording.n_frames == 60 and recording.meta["notes"] == []
+    got = recording.positions(list(recording.labels))
+    np.testing.assert_allclose(got, want[:3].transpose(2, 1, 0) * 1e-3, rtol=0, atol=1e-12)
+
+
+def test_c3d_long_frames_and_trial_range_that_disagree_are_refused_naming_both(tmp_path):
+    path = counted_elsewhere(tmp_path, long_frames=60, trial=(1, 59))
+    error = expect_error(path, "POINT:LONG_FRAMES", match="the two counts that replace it disagree")
+    text = str(error)
+    assert "POINT:LONG_FRAMES = 60 frames" in text, text
+    assert "TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD = 1..59 (59 frames)" in text, text
+    path = counted_elsewhere(tmp_path, trial=(60, 1))
+    expect_error(path, "TRIAL:ACTUAL_END_FIELD", match="ends at field 1, before it starts (60)")
+
+
+@pytest.mark.parametrize("source", ["long_frames", "trial"])
+def test_c3d_whole_frames_past_the_long_count_are_refused_not_hidden(tmp_path, source):
+    """POINT:FRAMES 65535 and a count of 50 where the data block holds 60 frames: ezc3d would
+    read all 60 (up to 65535), armocap would keep 50 and hide 10; refused. With the header's
+    range 1-60 the header, too, disagrees: refused as a block of the header's layout."""
+    import ezc3d
+
+    counts = {"long_frames": 50} if source == "long_frames" else {"trial": (1, 50)}
+    field = "POINT:LONG_FRAMES" if source == "long_frames" else "TRIAL:ACTUAL_START_FIELD"
+    path = counted_elsewhere(tmp_path, last=50, **counts)
+    assert ezc3d.c3d(str(path))["data"]["points"].shape[2] > 60
+    past = len(path.read_bytes()) - u.data_start(path.read_bytes()) - 50 * 96  # 10 frames and padding
+    assert past >= 512
+    error = expect_error(
+        path, field, match=f"but the data block runs {past} bytes ({past // 96} whole frames"
+    )
+    assert "gives 50 frames" in str(error) and "the file is damaged" in str(error)
+    path = counted_elsewhere(tmp_path, last=60, **counts)
+    expect_error(path, field, match="is the size of the header's layout (60 frames")
+
+
+def test_c3d_of_65535_frames_reads_and_of_more_is_refused_as_ezc3d_reads_only_65535(tmp_path):
+    """ezc3d writes POINT:FRAMES 65535 and the header's range 1-65535 for a take of 65535 frames
+    or more; armocap reads it whole, and refuses a longer one (POINT:LONG_FRAMES 70000), of
+    which ezc3d returns only the first 65535 frames, rather than read part of it."""
+    for n_frames in (65535, 70000):
+        raw = u.ezc3d_file(
+            tmp_path / f"{n_frames}.c3d",
+            n_points=1,
+            n_frames=n_frames,
+            extra={("POINT", "LONG_FRAMES"): [float(n_frames)]},
+        )
+        assert struct.unpack_from("<h", raw, u.record(raw, "POINT", "FRAMES").values)[0] == -1
+        assert struct.unpack_from("<2H", raw, 6) == (1, 65535)
+    recording = read_recording(tmp_path / "65535.c3d")
+    assert recording.n_frames == 65535 and recording.meta["notes"] == []
+    assert recording.positions(["P0"])[-1, 0, 0] == pytest.approx(1e-3 * (100.0 + 65534))
+    error = expect_error(
+        tmp_path / "70000.c3d", "POINT:LONG_FRAMES", match="ezc3d reads only the first 65535"
+    )
+    assert "holds 70000 frames (POINT:LONG_FRAMES)" in str(error) and "damaged" not in str(error)
+
+
 def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():
     """DEC (processor 85) stores a float as two 16-bit words, exponent word first, with a bias
     that makes the IEEE reading of the swapped bytes four times the value: 1.0 is 80 40 00 00,

@@ -202,10 +202,12 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
        ``POINT:RATE`` samples (ezc3d returns, silently, the frames it could read from a shorter
        block), or ends exactly after a whole frame short of them, off a block boundary (a
        writer that stopped without updating the count: those frames are read, with a note);
-       and where the header disagrees with the parameter section, the data block is the
+       and where the header disagrees with the parameter section, or ``POINT:FRAMES`` is 65535
+       and ``POINT:LONG_FRAMES`` or the ``TRIAL`` range gives the count, the data block is the
        parameter section's layout, with at most the padding to a 512-byte block over (ezc3d
        would read by a parameter section the data contradict, be they the header's layout or
-       neither's);
+       neither's, or read on past the count, up to 65535 frames); ``POINT:LONG_FRAMES`` and the
+       ``TRIAL`` range, where both are given, agree;
     7. when ezc3d reads analog channels: ``ANALOG:SCALE`` and ``ANALOG:OFFSET`` give a value per
        channel and ``ANALOG:GEN_SCALE`` one (ezc3d indexes them unchecked, or assumes 1), and
        the header's scale stores the samples as ``POINT:SCALE`` does (ezc3d takes the points'
@@ -217,13 +219,14 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
     "Notes for programmers - C3D Header" and "Maintaining C3D frame count compatibility": header
     words 4 and 5 are the raw frame numbers of the capture, not the file's frame count. "Reading
     the frame count": the count is ``POINT:FRAMES``; where that is 65535, ``POINT:LONG_FRAMES`` or
-    ``TRIAL:ACTUAL_START_FIELD`` .. ``ACTUAL_END_FIELD``. "The POINT group": ``POINT:USED`` = 0 says
-    the data section holds no 3D points. "Group format", "Parameter format" and "Notes for
-    Programmers - Parameters": the records, and the zero bytes after the last one. So where the
-    header disagrees with the parameter section (points, frame count or range, scale, rate,
-    analog samples per frame) and the data block holds what the parameter section describes,
-    the file is read by the parameter section, and each disagreement becomes a note
-    (:attr:`_C3DLayout.notes`, the recording's ``meta['notes']``, ``cleaning.json``'s notes).
+    ``TRIAL:ACTUAL_START_FIELD`` .. ``ACTUAL_END_FIELD``, which must agree where both are given.
+    "The POINT group": ``POINT:USED`` = 0 says the data section holds no 3D points. "Group
+    format", "Parameter format" and "Notes for Programmers - Parameters": the records, and the
+    zero bytes after the last one. So where the header disagrees with the parameter section
+    (points, frame count or range, scale, rate, analog samples per frame) and the data block
+    holds what the parameter section describes, the file is read by the parameter section, and
+    each disagreement becomes a note (:attr:`_C3DLayout.notes`, the recording's
+    ``meta['notes']``, ``cleaning.json``'s notes).
 
     Raises
     ------
@@ -301,6 +304,9 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
         _parse_rate(rate, "POINT:RATE")
     subframes = _ezc3d_subframes(parameters, header, rate) if channels else 0
     n_frames, frames_field = _c3d_frame_count(parameters, header)
+    # ezc3d reads POINT:FRAMES frames, or as many as the data block holds: where that is 65535
+    # and POINT:LONG_FRAMES or the TRIAL range give the count, it reads frames past the count
+    reads_past = frames_field in ("POINT:LONG_FRAMES", _TRIAL_RANGE)
     frame_bytes = (4 * n_points + channels * subframes) * (4 if float_storage else 2)
     data_bytes = size - data_start
     differs = _c3d_disagreements(
@@ -346,6 +352,15 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
     else:
         stopped = None
     leftover = data_bytes - need
+    if reads_past and not differs and leftover >= _BLOCK:
+        raise DataError(
+            f"POINT:FRAMES is 65535, and {frames_field} gives {n_frames} frames, but the data "
+            f"block runs {leftover} bytes ({leftover // frame_bytes} whole frames of {frame_bytes} "
+            f"bytes) past them, more than the padding to a 512-byte block (ezc3d would read those "
+            f"frames too, up to 65535); the file does not say which count is right; the file is "
+            f"damaged",
+            field=frames_field.split("..")[0],
+        )
     if differs and leftover >= _BLOCK:  # more than the padding to a block: the data confirm neither
         if header_exact:
             raise DataError(
@@ -385,7 +400,14 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
     if rate is None or rate == 0:
         notes.append(f"POINT:RATE is {_shown(rate)}: the header's rate {header.rate:g} Hz is used")
     return _C3DLayout(
-        _C3D_PROCESSORS[processor], n_points, n_frames, subframes, float_storage, data_start, tuple(notes)
+        _C3D_PROCESSORS[processor],
+        n_points,
+        n_frames,
+        frames_field,
+        subframes,
+        float_storage,
+        data_start,
+        tuple(notes),
     )
 
 
@@ -396,6 +418,7 @@ class _C3DLayout:
     processor: str
     n_points: int  # POINT:USED
     n_frames: int  # by the parameter section (POINT:FRAMES, POINT:LONG_FRAMES or TRIAL)
+    frames_field: str  # where n_frames comes from
     analog_subframes: int  # analog samples per channel per frame, as ezc3d reads them
     float_storage: bool
     data_start: int  # byte offset of the data section
@@ -439,17 +462,36 @@ def _no_points_message(parameters: _C3DParameters, header: _C3DHeader, n_points:
     )
 
 
+_TRIAL_RANGE = "TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD"
+
+
 def _c3d_frame_count(parameters: _C3DParameters, header: _C3DHeader) -> tuple[int, str]:
-    """The frame count and the parameter it comes from ("Reading the frame count")."""
+    """The frame count and the parameter it comes from ("Reading the frame count": where
+    POINT:FRAMES is 65535, POINT:LONG_FRAMES and the TRIAL range give it, and must agree)."""
     frames = parameters.count("POINT", "FRAMES")
     if frames == 65535:
-        long_frames = parameters.first("POINT", "LONG_FRAMES")
-        if long_frames is not None:
-            return parameters.count("POINT", "LONG_FRAMES") or 0, "POINT:LONG_FRAMES"
+        long_frames = parameters.count("POINT", "LONG_FRAMES")
         first = parameters.long_word("TRIAL", "ACTUAL_START_FIELD")
         last = parameters.long_word("TRIAL", "ACTUAL_END_FIELD")
-        if first is not None and last is not None and last >= first:
-            return last - first + 1, "TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD"
+        trial = None if first is None or last is None else last - first + 1
+        if trial is not None and trial < 1:
+            raise DataError(
+                f"POINT:FRAMES is 65535 and the TRIAL range ends at field {last}, before it starts "
+                f"({first}); the file is damaged",
+                field="TRIAL:ACTUAL_END_FIELD",
+            )
+        if long_frames is not None and trial is not None and long_frames != trial:
+            raise DataError(
+                f"POINT:FRAMES is 65535, and the two counts that replace it disagree: "
+                f"POINT:LONG_FRAMES = {long_frames} frames, {_TRIAL_RANGE} = {first}..{last} "
+                f"({trial} frames); the C3D format requires them to agree, and the file does not "
+                f"say which is right; the file is damaged",
+                field="POINT:LONG_FRAMES",
+            )
+        if long_frames is not None:
+            return long_frames, "POINT:LONG_FRAMES"
+        if trial is not None:
+            return trial, _TRIAL_RANGE
     if frames:
         return frames, "POINT:FRAMES"
     if header.n_frames is None:  # ezc3d, too, takes the header's range when POINT:FRAMES is 0
@@ -659,11 +701,19 @@ def _read_c3d(path: Path) -> Recording:
     points = np.asarray(c3d["data"]["points"], dtype=np.float64)
     residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=np.float64)
     analogs = np.asarray(c3d["data"]["analogs"], dtype=np.float64)
-    # ezc3d reads up to the end of the file where POINT:FRAMES is 65535 (or above 32767): keep
-    # the frames the parameter section announces, which the data block was seen to hold
+    # ezc3d reads POINT:FRAMES frames or as many as the data block holds (a frame of padding
+    # among them; up to 65535 where POINT:LONG_FRAMES or TRIAL give the count): keep the frames
+    # the parameter section announces, which the data block was seen to hold
     points, residuals = points[:, :, : layout.n_frames], residuals[:, :, : layout.n_frames]
     analogs = analogs[:, :, : layout.n_frames * layout.analog_subframes]
     n_points, n_frames = points.shape[1], points.shape[2]
+    if n_points == layout.n_points and n_frames == 65535 < layout.n_frames:  # as ezc3d 1.7.2 does
+        raise DataError(
+            f"the file holds {layout.n_frames} frames ({layout.frames_field}), and ezc3d reads only "
+            f"the first 65535 of them; the file is valid, but armocap reads a recording whole or "
+            f"not at all: export the take in parts of at most 65535 frames",
+            field=layout.frames_field.split("..")[0],
+        )
     if n_points != layout.n_points or n_frames != layout.n_frames:
         raise DataError(
             f"ezc3d read {n_points} points x {n_frames} frames where the parameter section "
