@@ -179,6 +179,13 @@ CASES: list[tuple[str, str, Damage, str | Callable[[bytes], str], str]] = [
         "without an end record",
     ),
     (
+        "4 POINT:FRAMES stored as a float",
+        "plain",
+        lambda r: u.retyped(r, "POINT", "FRAMES", 4),
+        "POINT:FRAMES",
+        "stored as a float",
+    ),
+    (
         "6 data cut inside a frame",
         "plain",
         lambda r: r[: u.data_start(r) + 700],
@@ -308,6 +315,7 @@ OBSERVED = {
     "4 eight dimensions": "allocates without bound",
     "4 pointer outside the section": "error",
     "4 no end record": "error",
+    "4 POINT:FRAMES stored as a float": "error",
     "6 data cut inside a frame": "wrong",
     "6 POINT:FRAMES lowered": "wrong",
     "6 POINT:FRAMES raised": "wrong",

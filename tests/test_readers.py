@@ -1129,6 +1129,22 @@ def test_c3d_of_65535_frames_reads_and_of_more_is_refused_as_ezc3d_reads_only_65
     assert "holds 70000 frames (POINT:LONG_FRAMES)" in str(error) and "damaged" not in str(error)
 
 
+@pytest.mark.parametrize(("group", "name"), [("POINT", "FRAMES"), ("POINT", "USED"), ("ANALOG", "USED")])
+def test_c3d_counts_stored_as_floats_are_refused_naming_the_parameter(tmp_path, group, name):
+    """The C3D format stores POINT:FRAMES, POINT:USED and ANALOG:USED as integers; ezc3d fails
+    on a float one with a message that names no file ('FRAMES parameter is not an INT'). The
+    same value as an int16 in the same place reads."""
+    import ezc3d
+
+    raw = u.ezc3d_file(tmp_path / "base.c3d", n_points=6, n_frames=60, analog_channels=2)
+    (tmp_path / "float.c3d").write_bytes(u.retyped(raw, group, name, 4))
+    with pytest.raises(ValueError, match=f"{name} parameter is not an INT"):
+        ezc3d.c3d(str(tmp_path / "float.c3d"))
+    expect_error(tmp_path / "float.c3d", f"{group}:{name}", match=f"{group}:{name} is stored as a float")
+    (tmp_path / "back.c3d").write_bytes(u.retyped(u.retyped(raw, group, name, 4), group, name, 2))
+    assert read_recording(tmp_path / "back.c3d").n_frames == 60
+
+
 def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():
     """DEC (processor 85) stores a float as two 16-bit words, exponent word first, with a bias
     that makes the IEEE reading of the swapped bytes four times the value: 1.0 is 80 40 00 00,

@@ -60,6 +60,9 @@ def _c3d_number(c3d: Any, group: str, name: str) -> float | None:
 _C3D_PROCESSORS = {84: "Intel", 85: "DEC", 86: "MIPS"}
 _BLOCK = 512
 """Bytes in a C3D block: the header, the parameter section and the data section start on one."""
+_EZC3D_INTEGERS = (("POINT", "USED"), ("POINT", "FRAMES"), ("ANALOG", "USED"))
+"""Counts ezc3d reads only when they are stored as integers (it fails on a float one)."""
+_KINDS = {-1: "text", 1: "a byte", 2: "an int16", 4: "a float"}
 _HEADER_RANGE = "the header's frame range"
 """Where the frame count comes from when POINT:FRAMES is missing or 0 (as in ezc3d)."""
 
@@ -146,6 +149,12 @@ class _C3DParameters:
         dtype = {1: "<i1", 2: "<i2"}[kind]
         return np.frombuffer(self.raw, dtype=dtype, count=count, offset=offset).astype(np.float64)
 
+    def kind(self, group: str, name: str) -> int | None:
+        """The type of GROUP:NAME (-1 char, 1 byte, 2 int16, 4 float), or None when absent."""
+        gid = self.groups.get(group)
+        entry = self.entries.get((gid, name)) if gid is not None else None
+        return None if entry is None else entry[0]
+
     def first(self, group: str, name: str) -> float | None:
         """The first value of GROUP:NAME, or None when absent, empty or textual."""
         values = self.values(group, name)
@@ -191,7 +200,8 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
        ``POINT:DATA_START`` gives when the file has it (ezc3d reads from the header's block);
     4. every group and parameter record lies before the data section, has a group id, a known
        type and at most 7 dimensions, and points forward to the next record; a zero name length
-       (or a zero pointer) ends the records, as in ezc3d;
+       (or a zero pointer) ends the records, as in ezc3d; ``POINT:USED``, ``POINT:FRAMES`` and
+       ``ANALOG:USED`` are integers (ezc3d fails on a float one);
     5. the file holds 3D points, ``POINT:USED`` > 0; a file of force plates, analog channels or
        rotations only is refused as such, never as damaged;
     6. ``POINT:SCALE`` is a finite number other than 0, of either sign (as ezc3d reads it,
@@ -284,6 +294,15 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
             f"which is right; the file is damaged",
             field="POINT:DATA_START",
         )
+    for group, name in _EZC3D_INTEGERS:
+        kind = parameters.kind(group, name)
+        if kind not in (None, 1, 2):
+            raise DataError(
+                f"{group}:{name} is stored as {_KINDS.get(kind, f'type {kind}')}, not as an integer "
+                f"as the C3D format stores it; ezc3d fails on it ('{name} parameter is not an "
+                f"INT'); the file is damaged",
+                field=f"{group}:{name}",
+            )
     n_points = parameters.count("POINT", "USED")
     if not n_points:
         raise DataError(_no_points_message(parameters, header, n_points), field="POINT:USED")
