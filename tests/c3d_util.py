@@ -188,3 +188,30 @@ def retyped(raw: bytes, group: str, name: str, kind: int) -> bytes:
     body = raw[r.values + count * abs(r.kind) : start]
     body = body[: len(body) - grown] if grown >= 0 else body + bytes(-grown)
     return head + new + body + raw[start:]
+
+
+def _dec_floats(raw: bytearray, offset: int, count: int) -> None:
+    """Rewrite ``count`` Intel float32 values at ``offset`` in DEC's format, in place: the two
+    16-bit words swapped and the exponent two more (the IEEE reading of the bytes is 4 x)."""
+    ieee = np.frombuffer(bytes(raw[offset : offset + 4 * count]), dtype="<f4") * np.float32(4.0)
+    raw[offset : offset + 4 * count] = (
+        ieee.astype("<f4").view(np.uint8).reshape(count, 4)[:, [2, 3, 0, 1]].tobytes()
+    )
+
+
+def to_dec(raw: bytes) -> bytes:
+    """``raw`` (an Intel C3D) as a DEC (VAX) processor writes it: processor type 85 and every
+    float32 in DEC's format (the header's scale and rate, the float parameters, and the data
+    samples where POINT:SCALE says float storage); integers are little-endian in both."""
+    out = bytearray(raw)
+    out[(raw[0] - 1) * BLOCK + 3] = 85
+    _dec_floats(out, 12, 1)
+    _dec_floats(out, 20, 1)
+    for r in records(raw)[0]:
+        if r.kind == 4:
+            _dec_floats(out, r.values, int(np.prod(r.dims)) if r.dims else 1)
+    scale = struct.unpack_from("<f", raw, record(raw, "POINT", "SCALE").values)[0]
+    if scale < 0:
+        start = data_start(raw)
+        _dec_floats(out, start, (len(raw) - start) // 4)
+    return bytes(out)

@@ -1156,6 +1156,38 @@ def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():
     np.testing.assert_array_equal(_c3d_floats(struct.pack("<2f", 1.0, -0.5), 0, 2, dec=False), [1.0, -0.5])
 
 
+@pytest.mark.parametrize("integer", [False, True])
+def test_c3d_in_dec_format_reads_as_the_intel_file_it_was_made_from(tmp_path, integer):
+    """A whole DEC (processor 85) file: the Intel file armocap writes, its header's scale and
+    rate, float parameters and (float storage) samples rewritten in DEC's format. ezc3d reads
+    it as the Intel file, and so does armocap, with the header and parameters decoded alike
+    (no disagreement noted)."""
+    import ezc3d
+
+    from armocap.io.c3d import _c3d_layout
+
+    t, positions = trajectory()
+    analog = np.sin(np.arange(10 * N_FRAMES)[:, None] / 9.0 + np.arange(2))
+    write_c3d(
+        tmp_path / "intel.c3d", t, positions, rate=RATE, integer=integer, analog=analog, analog_rate=1000.0
+    )
+    raw = (tmp_path / "intel.c3d").read_bytes()
+    dec = u.to_dec(raw)
+    assert dec[(dec[0] - 1) * 512 + 3] == 85 and dec[12:16] != raw[12:16]  # the header's scale rewritten
+    (tmp_path / "dec.c3d").write_bytes(dec)
+    intel, other = ezc3d.c3d(str(tmp_path / "intel.c3d")), ezc3d.c3d(str(tmp_path / "dec.c3d"))
+    np.testing.assert_array_equal(other["data"]["points"], intel["data"]["points"])
+    np.testing.assert_array_equal(other["data"]["analogs"], intel["data"]["analogs"])
+    assert _c3d_layout(dec).processor == "DEC" and _c3d_layout(raw).processor == "Intel"
+    want, got = read_recording(tmp_path / "intel.c3d"), read_recording(tmp_path / "dec.c3d")
+    assert got.meta["notes"] == [] and got.meta["storage"] == ("integer" if integer else "float")
+    assert got.rate == RATE and got.labels == LABELS
+    np.testing.assert_array_equal(got.positions(list(LABELS)), want.positions(list(LABELS)))
+    np.testing.assert_array_equal(got.meta["analog"], want.meta["analog"])
+    tol = 0.5 * struct.unpack_from("<f", raw, 12)[0] * 1e-3 * 1.001 if integer else FLOAT_C3D_TOL
+    check_round_trip(got, t, positions, tol)
+
+
 def trc_with_header(tmp_path: Path, name: str, first: str, values: str, *, crlf: bool = False) -> Path:
     """A TRC written by armocap (41 markers, 238 frames at 100 Hz, mm) with its first line and
     its values line replaced (the names line is the writer's: tab-separated)."""
