@@ -117,10 +117,13 @@ def test_the_vendor_corpus_holds_what_its_description_says() -> None:
     real_recordings(*(CORPUS / n for n in VENDOR_FILES))
     optotrak = read_recording(CORPUS / "Optotrak.c3d")
     assert (len(optotrak.labels), optotrak.n_frames, optotrak.rate) == (54, 29, 30.0)
-    assert any("ends exactly after 29 whole frames" in n for n in optotrak.meta["notes"])
+    (warning,) = optotrak.meta["warnings"]
+    assert warning in optotrak.meta["notes"]
+    assert "POINT:FRAMES announces 1149 frames" in warning and "the data block holds 29," in warning
+    assert "truncated exactly at a frame boundary would look the same" in warning
     qualisys = read_recording(CORPUS / "Qualisys.c3d")
     assert (len(qualisys.labels), qualisys.n_frames, qualisys.rate) == (55, 340, 200.0)
-    assert qualisys.meta["notes"] == []
+    assert qualisys.meta["notes"] == [] and qualisys.meta["warnings"] == []
     plates = read_recording(CORPUS / "FP_Type3.c3d")
     assert (len(plates.labels), plates.n_frames, plates.rate) == (34, 2, 250.0)
     for name, holds in [

@@ -861,10 +861,12 @@ def test_c3d_header_that_disagrees_with_the_parameter_section_reads_by_the_param
     assert any(line.startswith("note: the header's frame range 1-1149") for line in describe(recording))
 
 
-def test_c3d_data_that_end_after_whole_frames_short_of_the_count_are_read_with_a_note(tmp_path):
+def test_c3d_data_that_end_after_whole_frames_short_of_the_count_are_read_with_a_warning(tmp_path, capsys):
     """Optotrak's export: POINT:FRAMES and the header announce 1149 frames, the data block ends
-    exactly after 29 whole frames (no partial frame, no padding to a block): those are read.
-    Cut on a 512-byte block, or inside a frame, the same file is truncated."""
+    exactly after 29 whole frames (no partial frame, no padding to a block): those are read,
+    with a note that is also a warning, saying both counts and that a copy cut at a frame
+    boundary would look the same. Cut on a 512-byte block, or inside a frame, the same file is
+    truncated."""
     raw = c3d_of_trajectory(tmp_path, "good.c3d")
     start = u.data_start(raw)
     frame = 4 * 4 * len(LABELS)  # float storage: X, Y, Z and a residual word per point
@@ -877,8 +879,16 @@ def test_c3d_data_that_end_after_whole_frames_short_of_the_count_are_read_with_a
     np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
     assert np.nanmax(np.abs(got - want)) <= FLOAT_C3D_TOL
     (note,) = recording.meta["notes"]
-    assert "POINT:FRAMES announces 1149 frames as the header's frame range does" in note
-    assert "ends exactly after 29 whole frames" in note
+    assert recording.meta["warnings"] == [note]
+    assert note.startswith(
+        "POINT:FRAMES announces 1149 frames (as does the header's frame range) but the data block holds 29,"
+    )
+    assert "29 frames are read" in note
+    assert "A copy truncated exactly at a frame boundary would look the same" in note
+    assert "if the recording had the 1149 frames announced, the last 1120 are missing" in note
+    assert f"warning: {note}" in describe(recording) and f"note: {note}" not in describe(recording)
+    assert main([str(tmp_path / "stopped.c3d")]) == 0
+    assert f"\nwarning: {note}\n" in capsys.readouterr().out
     assert (32 * frame) % 512 == 0  # 32 frames end on a block: a copy cut there is not told apart
     (tmp_path / "block.c3d").write_bytes(counted[: start + 32 * frame])
     expect_error(tmp_path / "block.c3d", "POINT:FRAMES", match="holds only 32; the file is truncated")
@@ -1000,9 +1010,10 @@ def test_c3d_without_3d_points_is_refused_as_such_not_as_damaged(tmp_path, holds
     assert main([str(tmp_path / "none.c3d")]) == 1
 
 
-def test_c3d_notes_reach_the_cleaning_summary(tmp_path):
-    from armocap.config import CleaningSettings, TrialConfig
-    from armocap.preprocess.cleaning import clean_trial
+def cleanable_c3d(tmp_path: Path) -> tuple[bytes, object]:
+    """A C3D of 91 frames at 100 Hz with the six model markers and three shoulder labels, and
+    the trial that cleans it (its file: ``rec.c3d``, written by the caller)."""
+    from armocap.config import TrialConfig
 
     n = 91
     t = np.arange(n) / RATE
@@ -1017,7 +1028,6 @@ def test_c3d_notes_reach_the_cleaning_summary(tmp_path):
         positions[label] = np.tile([0.2 + 0.03 * (k - 1), 1.2, 0.05 * (k == 2)], (n, 1))
     write_c3d(tmp_path / "rec.c3d", t, positions, rate=RATE)
     raw = (tmp_path / "rec.c3d").read_bytes()
-    (tmp_path / "rec.c3d").write_bytes(u.header_words(raw, last=1149))
     markers = dict(zip(["el_in", "el_out", "el_tip", "wr_th", "wr_pi", "hand"], names[:6], strict=True))
     trial = TrialConfig(
         name="t1",
@@ -1031,6 +1041,15 @@ def test_c3d_notes_reach_the_cleaning_summary(tmp_path):
         hand_offset=(0.0, 0.0, 0.0),
         shoulder_max_motion=0.05,
     )
+    return raw, trial
+
+
+def test_c3d_notes_reach_the_cleaning_summary(tmp_path):
+    from armocap.config import CleaningSettings
+    from armocap.preprocess.cleaning import clean_trial
+
+    raw, trial = cleanable_c3d(tmp_path)
+    (tmp_path / "rec.c3d").write_bytes(u.header_words(raw, last=1149))
     _, report = clean_trial(trial, CleaningSettings.default())
     notes = report.to_dict()["notes"]
     assert any(
@@ -1143,6 +1162,35 @@ def test_c3d_counts_stored_as_floats_are_refused_naming_the_parameter(tmp_path, 
     expect_error(tmp_path / "float.c3d", f"{group}:{name}", match=f"{group}:{name} is stored as a float")
     (tmp_path / "back.c3d").write_bytes(u.retyped(u.retyped(raw, group, name, 4), group, name, 2))
     assert read_recording(tmp_path / "back.c3d").n_frames == 60
+
+
+def test_c3d_warning_reaches_the_clean_rules_log_and_the_cleaning_summary(tmp_path):
+    """The clean rule (workflow/scripts/clean.py) runs clean_trial inside step_log: a reader's
+    warning is a WARNING line of the rule's log (and so on the terminal), and a note in
+    cleaning.json; a note that is no warning is not logged as one."""
+    from armocap.config import CleaningSettings
+    from armocap.pipeline.logs import step_log
+    from armocap.preprocess.cleaning import clean_trial
+
+    raw, trial = cleanable_c3d(tmp_path)
+    frame = 4 * 4 * 9
+    assert (91 * frame) % 512  # the data end exactly after frame 91, off a block
+    counted = u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 1149), last=1149)
+    (tmp_path / "rec.c3d").write_bytes(counted[: u.data_start(raw) + 91 * frame])
+    with step_log(tmp_path / "clean.log", "clean t1"):
+        _, report = clean_trial(trial, CleaningSettings.default())
+    (warning,) = [line for line in (tmp_path / "clean.log").read_text().splitlines() if " WARNING " in line]
+    assert f"trial t1: {tmp_path / 'rec.c3d'}: POINT:FRAMES announces 1149 frames" in warning
+    assert "the data block holds 91" in warning and "truncated exactly at a frame boundary" in warning
+    assert "the last 1058 are missing" in warning
+    assert any(
+        n.startswith("recording: POINT:FRAMES announces 1149 frames") for n in report.to_dict()["notes"]
+    )
+    (tmp_path / "rec.c3d").write_bytes(u.header_words(raw, last=1149))  # a note, not a warning
+    with step_log(tmp_path / "clean.log", "clean t1"):
+        _, report = clean_trial(trial, CleaningSettings.default())
+    assert " WARNING " not in (tmp_path / "clean.log").read_text()
+    assert any("disagrees with POINT:FRAMES = 91" in n for n in report.to_dict()["notes"])
 
 
 def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():

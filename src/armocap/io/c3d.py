@@ -211,7 +211,8 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
        frames of ``POINT:USED`` points and ``ANALOG:USED`` channels of ``ANALOG:RATE`` /
        ``POINT:RATE`` samples (ezc3d returns, silently, the frames it could read from a shorter
        block), or ends exactly after a whole frame short of them, off a block boundary (a
-       writer that stopped without updating the count: those frames are read, with a note);
+       writer that stopped without updating the count: those frames are read, with a note
+       that is also a warning, since a copy cut exactly at a frame boundary looks the same);
        and where the header disagrees with the parameter section, or ``POINT:FRAMES`` is 65535
        and ``POINT:LONG_FRAMES`` or the ``TRIAL`` range gives the count, the data block is the
        parameter section's layout, with at most the padding to a 512-byte block over (ezc3d
@@ -358,14 +359,17 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
                 field="POINT:FRAMES",
             )
         # the data end exactly after a whole frame, not on a 512-byte block as a finished C3D
-        # data section does: the writer stopped there without updating the count (ezc3d, too,
-        # reads these frames)
+        # data section does: the writer stopped there without updating the count, as NDI's
+        # Optotrak export does (ezc3d, too, reads these frames); a copy cut at that byte looks
+        # the same, hence a warning as well as a note
         stopped = (
             f"{frames_field} announces {n_frames} frames"
-            + (" as the header's frame range does" if header.n_frames == n_frames else "")
-            + f", but the data block ends exactly after {held} whole frames, without a partial "
-            f"frame or the padding to a 512-byte block: the {held} frames the file holds are read; "
-            f"if the recording was longer, its end is missing from the file"
+            + (" (as does the header's frame range)" if header.n_frames == n_frames else "")
+            + f" but the data block holds {held}, ending exactly after the last of them, with no "
+            f"partial frame and no padding to a 512-byte block, as where a writer stopped without "
+            f"updating the count (NDI Optotrak's export): {held} frames are read. A copy "
+            f"truncated exactly at a frame boundary would look the same: if the recording had "
+            f"the {n_frames} frames announced, the last {n_frames - held} are missing from this file"
         )
         n_frames, need = held, held * frame_bytes
     else:
@@ -412,8 +416,8 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
                 field="POINT:SCALE",
             )
     notes = [f"{text}; read by the parameter section, as the C3D format prescribes" for _, text in differs]
-    if stopped:
-        notes.append(stopped)
+    warnings = (stopped,) if stopped else ()
+    notes += warnings
     if frames_field == _HEADER_RANGE:
         notes.append(f"POINT:FRAMES is missing or 0: the header's frame range ({n_frames} frames) is read")
     if rate is None or rate == 0:
@@ -427,6 +431,7 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
         float_storage,
         data_start,
         tuple(notes),
+        warnings,
     )
 
 
@@ -442,6 +447,7 @@ class _C3DLayout:
     float_storage: bool
     data_start: int  # byte offset of the data section
     notes: tuple[str, ...]  # where the header disagrees with the parameter section
+    warnings: tuple[str, ...] = ()  # the notes that may say the file is damaged (also in notes)
 
 
 def _no_points_message(parameters: _C3DParameters, header: _C3DHeader, n_points: int | None) -> str:
@@ -783,6 +789,7 @@ def _read_c3d(path: Path) -> Recording:
         "analog_units": _c3d_strings(c3d, "ANALOG", "UNITS")[: analogs.shape[1]],
         "analog": analogs[0].T.copy() if analogs.shape[1] else np.empty((0, 0)),
         "notes": list(layout.notes),
+        "warnings": list(layout.warnings),
     }
     times = np.arange(n_frames, dtype=np.float64) / rate
     return Recording.from_arrays(

@@ -156,7 +156,8 @@ def describe(recording: Recording) -> list[str]:
     """Lines describing a recording: format, units, rate, duration, and each label's samples.
 
     The reader's notes (``meta['notes']``: what the file says in two ways, and which was read)
-    follow the rate. For each label: the samples missing, the times of its first and last
+    follow the rate, as ``warning:`` lines those that may mean a damaged file
+    (``meta['warnings']``). For each label: the samples missing, the times of its first and last
     sample (s from the first sample of the file) and its median position (m), so that the
     labels, the window and the vertical axis (the coordinate in which the shoulder is highest)
     can be chosen.
@@ -173,7 +174,10 @@ def describe(recording: Recording) -> list[str]:
         f"rate: {recording.rate:g} Hz, {recording.n_frames} frames, "
         f"{float(times[-1]) - t0:.3f} s (the file's clock starts at {t0:g} s)",
     ]
-    lines += [f"note: {note}" for note in recording.meta.get("notes", [])]
+    warnings = recording.meta.get("warnings", [])
+    lines += [
+        f"{'warning' if note in warnings else 'note'}: {note}" for note in recording.meta.get("notes", [])
+    ]
     lines.append(
         f"labels ({len(recording.labels)}): samples missing, first and last sample present (s "
         f"from the first sample), median x y z (m):"

@@ -19,6 +19,7 @@ are checked for marker swaps (:func:`check_marker_swaps`).
 from __future__ import annotations
 
 import difflib
+import logging
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -31,6 +32,8 @@ from armocap.errors import ArmocapError, DataError
 from armocap.io.common import RATE_TOLERANCE, Recording, ambiguous_label_message, match_label
 from armocap.io.readers import read_recording
 from armocap.names import MODEL_MARKERS
+
+_log = logging.getLogger(__name__)  # under 'armocap': the step's log (armocap.pipeline.logs)
 
 SPLINE_SUPPORT = 20
 """Valid samples on each side of a gap that the cubic spline is fitted to."""
@@ -946,6 +949,8 @@ def clean_recording(
     resolved, label_notes = _resolve_labels(rec, trial)
     report.labels = dict(resolved)
     report.notes.extend(f"recording: {note}" for note in rec.meta.get("notes", []))
+    for warning in rec.meta.get("warnings", []):  # a note that may mean a damaged file
+        _log.warning("trial %s: %s: %s", trial.name, trial.file, warning)
     report.notes.extend(label_notes)
     window_t, correction = _window_times(times, first_w, last_w, rec, trial)
     if correction:
