@@ -1193,6 +1193,31 @@ def test_c3d_warning_reaches_the_clean_rules_log_and_the_cleaning_summary(tmp_pa
     assert any("disagrees with POINT:FRAMES = 91" in n for n in report.to_dict()["notes"])
 
 
+@pytest.mark.parametrize(
+    ("changed", "field"), [({"n_points": 7}, "POINT:USED"), ({"n_frames": 61}, "POINT:FRAMES")]
+)
+def test_c3d_that_ezc3d_reads_otherwise_than_the_check_foresaw_names_the_count_that_differs(
+    tmp_path, monkeypatch, changed, field
+):
+    """Should ezc3d return other counts than the pre-check found (a case it did not foresee:
+    here the pre-check's layout is changed), the refusal names POINT:USED where the point count
+    differs, else the frame count's field."""
+    import dataclasses
+
+    import armocap.io.c3d as reader
+
+    layout = reader._c3d_layout
+    monkeypatch.setattr(reader, "_c3d_layout", lambda raw: dataclasses.replace(layout(raw), **changed))
+    c3d_of_trajectory(tmp_path, "good.c3d")
+    announced = {"n_points": 6, "n_frames": 60, **changed}
+    expect_error(
+        tmp_path / "good.c3d",
+        field,
+        match=f"ezc3d read 6 points x 60 frames where the parameter section announces "
+        f"{announced['n_points']} (POINT:USED) x {announced['n_frames']} (POINT:FRAMES)",
+    )
+
+
 def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():
     """DEC (processor 85) stores a float as two 16-bit words, exponent word first, with a bias
     that makes the IEEE reading of the swapped bytes four times the value: 1.0 is 80 40 00 00,

@@ -742,8 +742,8 @@ def _read_c3d(path: Path) -> Recording:
     if n_points != layout.n_points or n_frames != layout.n_frames:
         raise DataError(
             f"ezc3d read {n_points} points x {n_frames} frames where the parameter section "
-            f"announces {layout.n_points} x {layout.n_frames}",
-            field="POINT:FRAMES",
+            f"announces {layout.n_points} (POINT:USED) x {layout.n_frames} ({layout.frames_field})",
+            field="POINT:USED" if n_points != layout.n_points else layout.frames_field.split("..")[0],
         )
     if n_frames == 0:
         raise DataError("the C3D file holds no frames", field="POINT:FRAMES")
