@@ -374,4 +374,11 @@ def test_each_refusal_rule_guards_against_what_ezc3d_would_do(
     assert f"field '{named}" in text and "damaged.c3d" in text and words in text, text
     outcome = ezc3d_outcome(path, truth)
     assert outcome != "right", f"{case}: ezc3d reads it right, yet it is refused: {text}"
-    assert case in OBSERVED
+
+
+def test_the_table_of_observed_outcomes_covers_exactly_the_cases() -> None:
+    """OBSERVED says, for each case and no other, what ezc3d does: none reads it right."""
+    names = [c[0] for c in CASES]
+    assert len(set(names)) == len(names)
+    assert set(OBSERVED) == set(names), set(OBSERVED) ^ set(names)
+    assert set(OBSERVED.values()) <= {"crash", "hang", "allocates without bound", "error", "wrong"}
