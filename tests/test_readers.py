@@ -1304,5 +1304,30 @@ def test_trc_header_whose_names_and_values_cannot_be_matched_names_both_lines(tm
     )
     error = expect_error(path, "TRC header", match="cannot be matched")
     text = str(error)
-    assert "8 names (line 2: 'DataRate<TAB>CameraRate<TAB>NumFrames" in text
+    names = "DataRate<TAB>CameraRate<TAB>NumFrames<TAB>NumMarkers<TAB>Units<TAB>OrigDataRate<TAB>OrigDataStartFrame<TAB>OrigNumFrames"
+    assert f"8 names (line 2: '{names}')" in text  # every name shows
     assert "4 values (line 3: '100.0<TAB><TAB>100.0<TAB><TAB>238<TAB><TAB>41')" in text
+
+
+def test_trc_header_with_more_values_than_names_is_refused_as_opensim_refuses_it(tmp_path):
+    """OpenSim's TRC reader refuses a values line whose count differs from the names' (after
+    dropping empty cells): which value is the extra one, the file does not say."""
+    values = "100.0\t100.0\t238\t41\tmm\t100.0\t1\t238\t7"
+    path = trc_with_header(tmp_path, "more.trc", "PathFileType\t4\t(X/Y/Z)\tmore.trc", values)
+    error = expect_error(path, "TRC header", match="8 names (line 2: 'DataRate<TAB>")
+    assert "9 values (line 3: '100.0<TAB>100.0<TAB>238<TAB>41<TAB>mm<TAB>100.0<TAB>1<TAB>238<TAB>7')" in str(
+        error
+    )
+    assert "cannot be matched" in str(error)
+
+
+def test_trc_header_that_pairs_differently_by_white_space_and_by_tabs_is_refused(tmp_path):
+    """An empty OrigDataRate cell and a cell '1 238': 8 tokens and 8 tab cells, which pair
+    OrigDataRate with '1' or with ''; armocap does not choose."""
+    values = "100.0\t100.0\t238\t41\tmm\t\t1 238\t238"
+    path = trc_with_header(tmp_path, "both.trc", "PathFileType\t4\t(X/Y/Z)\tboth.trc", values)
+    error = expect_error(path, "TRC header", match="pair differently by white space and by tabs")
+    text = str(error)
+    assert "line 2: 'DataRate<TAB>CameraRate" in text and "OrigNumFrames'" in text, text
+    assert "line 3: '100.0<TAB>100.0<TAB>238<TAB>41<TAB>mm<TAB><TAB>1 238<TAB>238'" in text, text
+    assert "OrigDataRate: '1' or ''" in text, text

@@ -42,7 +42,7 @@ def _tab_cells(line: str) -> list[str]:
     return line.split("\t") if "\t" in line else line.split()
 
 
-def _shown_line(line: str, limit: int = 80) -> str:
+def _shown_line(line: str, limit: int = 240) -> str:
     """A header line for a message: tabs shown as <TAB>, at most ``limit`` characters."""
     shown = line.rstrip("\r\n").replace("\t", "<TAB>")
     return shown if len(shown) <= limit else shown[: limit - 3] + "..."
@@ -51,29 +51,45 @@ def _shown_line(line: str, limit: int = 80) -> str:
 def _header_pairs(names_line: str, values_line: str) -> dict[str, str]:
     """Match the values line of a TRC header to its names line, by name.
 
-    As OpenSim's TRC reader does, both lines are split into white-space separated tokens (tabs,
-    repeated tabs and spaces alike) and the n-th value belongs to the n-th name, so an older
-    Motion Analysis export that separates its values by two tabs reads like any other. A values
-    line with an empty field (two tabs around nothing, where the names line has one) has fewer
-    tokens than names: it is then matched by tab-separated cells, if the two lines have as
-    many. Otherwise the names and values cannot be matched and the header is refused.
+    Both lines are split into white-space separated tokens (tabs, repeated tabs and spaces
+    alike) and the n-th value belongs to the n-th name, so an older Motion Analysis export that
+    separates its values by two tabs reads as OpenSim reads it (OpenSim's TRC reader splits on
+    tabs and drops the empty cells). A values line with an empty field (two tabs around
+    nothing, where the names line has one) has fewer tokens than names: it is then matched by
+    tab-separated cells, if the two lines have as many. A header matched both ways, pairing
+    differently (a cell holding a space), or neither way (more or fewer values than names,
+    which OpenSim refuses too), is refused naming both lines.
     """
     names = names_line.split()
     values = values_line.split()
-    if len(values) == len(names):
-        return dict(zip(names, values))
+    by_tokens = dict(zip(names, values)) if len(values) == len(names) else None
     name_cells = [c.strip() for c in names_line.rstrip("\r\n").split("\t")]
     value_cells = [c.strip() for c in values_line.rstrip("\r\n").split("\t")]
     while name_cells and not name_cells[-1]:  # some writers end a line with a tab
         name_cells.pop()
     while len(value_cells) > len(name_cells) and not value_cells[-1]:
         value_cells.pop()
-    if "\t" in names_line and all(name_cells) and len(value_cells) == len(name_cells):
-        return dict(zip(name_cells, value_cells))
+    by_cells = (
+        dict(zip(name_cells, value_cells))
+        if "\t" in names_line and all(name_cells) and len(value_cells) == len(name_cells)
+        else None
+    )
+    lines = f"line 2: '{_shown_line(names_line)}'", f"line 3: '{_shown_line(values_line)}'"
+    if by_tokens is not None and by_cells is not None and by_tokens != by_cells:
+        differ = [name for name in by_tokens if by_tokens[name] != by_cells.get(name)]
+        raise DataError(
+            f"the TRC header's names ({lines[0]}) and values ({lines[1]}) pair differently by "
+            f"white space and by tabs (e.g. {differ[0]}: '{by_tokens[differ[0]]}' or "
+            f"'{by_cells.get(differ[0], '')}'); export the file again",
+            field="TRC header",
+        )
+    if by_tokens is not None:
+        return by_tokens
+    if by_cells is not None:
+        return by_cells
     raise DataError(
-        f"the TRC header's {len(names)} names (line 2: '{_shown_line(names_line)}') and "
-        f"{len(values)} values (line 3: '{_shown_line(values_line)}') cannot be matched, by "
-        f"white space nor by tabs; export the file again",
+        f"the TRC header's {len(names)} names ({lines[0]}) and {len(values)} values ({lines[1]}) "
+        f"cannot be matched, by white space nor by tabs; export the file again",
         field="TRC header",
     )
 
