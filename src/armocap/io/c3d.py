@@ -190,8 +190,9 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
     ezc3d trusts the file: a damaged parameter section or header can make it crash the process
     (segmentation fault), hang, allocate without bound, or silently return other numbers than
     the file holds. This walks the same structures in Python and refuses what would do that,
-    and nothing else. The rules, in order (``tests/test_c3d_contract.py`` holds, for each, a file
-    that breaks it and shows what ezc3d does with that file):
+    and, beyond it, only a file without 3D points (rule 5: ezc3d reads it, armocap needs
+    markers). The rules, in order (``tests/test_c3d_contract.py`` holds, for each but rule 5, a
+    file that breaks it and shows what ezc3d does with that file):
 
     1. the file holds a header and a parameter block, and its key byte is 0x50;
     2. the parameter section lies inside the file; its processor is Intel or DEC (ezc3d reads no
