@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import c3d_util as u
 from armocap.errors import DataError
 from armocap.io.common import FORMATS, LENGTH_UNITS, Recording
 from armocap.io.readers import describe, detect_format, main, read_recording
@@ -516,7 +517,7 @@ def test_c3d_damaged_parameter_section_is_refused_before_ezc3d(tmp_path, analog_
     )
     expect_error(damaged("key.c3d", 1, 0x51), "C3D header", match="not a C3D file")
     used = c3d_record(analog_c3d, "ANALOG", "USED")
-    expect_error(damaged("used.c3d", used + 2 + 4 + 2 + 2, 3), "ANALOG:USED", match="not a multiple")
+    expect_error(damaged("used.c3d", used + 2 + 4 + 2 + 2, 3), "ANALOG:USED", match="disagree on ANALOG:USED")
 
 
 def test_c3d_non_finite_and_huge_coordinates(tmp_path):
@@ -821,3 +822,512 @@ def test_motive_rigid_body_fit_of_noisy_markers_is_rigid_and_least_squares(tmp_p
         assert (fitted <= misfit(rival) + 1e-10).all()
     error = 1e-3 * columns["Rigid Body", "Arm", "Mean Marker Error", ""]
     np.testing.assert_allclose(error, np.linalg.norm(solved - measured, axis=2).mean(axis=1), atol=1e-8)
+
+
+# ---------------------------------------------------------------------------------------------
+# C3D and TRC as other tools write them (issue 17): each layout written here, never copied
+# ---------------------------------------------------------------------------------------------
+
+
+def c3d_of_trajectory(tmp_path: Path, name: str, *, integer: bool = False, **kw) -> bytes:
+    t, positions = trajectory()
+    write_c3d(tmp_path / name, t, positions, rate=RATE, integer=integer, **kw)
+    return (tmp_path / name).read_bytes()
+
+
+@pytest.mark.parametrize("integer", [False, True])
+def test_c3d_header_that_disagrees_with_the_parameter_section_reads_by_the_parameters(tmp_path, integer):
+    """The header's frame range, rate, point count and scale differ from POINT:FRAMES, RATE, USED
+    and SCALE; the data block holds the parameter section's 60 frames exactly and cannot hold
+    the header's 1149: read by the parameter section, every disagreement noted."""
+    raw = c3d_of_trajectory(tmp_path, "good.c3d", integer=integer)
+    scale = struct.unpack_from("<f", raw, 12)[0]
+    path = tmp_path / "header.c3d"
+    path.write_bytes(u.header_words(raw, first=1, last=1149, rate=50.0, n_points=7, scale=2 * scale))
+    recording = read_recording(path)
+    t, positions = trajectory()
+    tol = 0.5 * scale * 1e-3 * 1.001 if integer else FLOAT_C3D_TOL  # POINT:SCALE's round-off, mm
+    check_round_trip(recording, t, positions, tol)
+    notes = "\n".join(recording.meta["notes"])
+    assert "the header's frame range 1-1149 (1149 frames) disagrees with POINT:FRAMES = 60" in notes
+    assert "the header's rate 50 Hz disagrees with POINT:RATE 100 Hz" in notes
+    assert "the header announces 7 points, POINT:USED 6" in notes
+    assert f"the header's scale {2 * scale:g}" in notes and f"POINT:SCALE {scale:g}" in notes
+    assert len(recording.meta["notes"]) == 4
+    assert all(
+        n.endswith("read by the parameter section, as the C3D format prescribes")
+        for n in recording.meta["notes"]
+    )
+    assert any(line.startswith("note: the header's frame range 1-1149") for line in describe(recording))
+
+
+def test_c3d_data_that_end_after_whole_frames_short_of_the_count_are_read_with_a_warning(tmp_path, capsys):
+    """Optotrak's export: POINT:FRAMES and the header announce 1149 frames, the data block ends
+    exactly after 29 whole frames (no partial frame, no padding to a block): those are read,
+    with a note that is also a warning, saying both counts and that a copy cut at a frame
+    boundary would look the same. Cut on a 512-byte block, or inside a frame, the same file is
+    truncated."""
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    start = u.data_start(raw)
+    frame = 4 * 4 * len(LABELS)  # float storage: X, Y, Z and a residual word per point
+    counted = u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 1149), last=1149)
+    (tmp_path / "stopped.c3d").write_bytes(counted[: start + 29 * frame])
+    recording = read_recording(tmp_path / "stopped.c3d")
+    _, positions = trajectory()
+    assert recording.n_frames == 29 and recording.rate == RATE
+    got, want = recording.positions(LABELS), stacked(positions)[:29]
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    assert np.nanmax(np.abs(got - want)) <= FLOAT_C3D_TOL
+    (note,) = recording.meta["notes"]
+    assert recording.meta["warnings"] == [note]
+    assert note.startswith(
+        "POINT:FRAMES announces 1149 frames (as does the header's frame range) but the data block holds 29,"
+    )
+    assert "29 frames are read" in note
+    assert "A copy truncated exactly at a frame boundary would look the same" in note
+    assert "if the recording had the 1149 frames announced, the last 1120 are missing" in note
+    assert f"warning: {note}" in describe(recording) and f"note: {note}" not in describe(recording)
+    assert main([str(tmp_path / "stopped.c3d")]) == 0
+    assert f"\nwarning: {note}\n" in capsys.readouterr().out
+    assert (32 * frame) % 512 == 0  # 32 frames end on a block: a copy cut there is not told apart
+    (tmp_path / "block.c3d").write_bytes(counted[: start + 32 * frame])
+    expect_error(tmp_path / "block.c3d", "POINT:FRAMES", match="holds only 32; the file is truncated")
+    (tmp_path / "cut.c3d").write_bytes(counted[: start + 29 * frame + 5])
+    expect_error(tmp_path / "cut.c3d", "POINT:FRAMES", match="holds only 29; the file is truncated")
+
+
+def test_c3d_data_block_that_contradicts_the_parameter_section_is_refused_naming_the_fields(tmp_path):
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    (tmp_path / "frames.c3d").write_bytes(u.set_parameter(raw, "POINT", "FRAMES", 30))
+    error = expect_error(tmp_path / "frames.c3d", "POINT:FRAMES", match="the size of the header's layout")
+    assert "60 frames" in str(error) and "30 frames (POINT:FRAMES)" in str(error)
+    (tmp_path / "both.c3d").write_bytes(u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 90), last=90))
+    expect_error(
+        tmp_path / "both.c3d",
+        "POINT:FRAMES",
+        match="announces 90 frames (POINT:FRAMES) but the data block holds only 64",
+    )
+
+
+def test_c3d_data_block_that_matches_neither_header_nor_parameters_is_refused(tmp_path):
+    """POINT:FRAMES 30, the header's frame range 1-45, the data block 60 frames: the data
+    confirm neither, so the parameter section is not believed (ezc3d would read 30 frames and
+    drop 30 without a word); the same file whose header agrees with POINT:FRAMES reads (the
+    two agree, and ezc3d reads what they say)."""
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    frame = 4 * 4 * len(LABELS)
+    assert len(raw) - u.data_start(raw) - N_FRAMES * frame < 512  # 60 frames and the padding
+    (tmp_path / "neither.c3d").write_bytes(
+        u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 30), last=45)
+    )
+    error = expect_error(tmp_path / "neither.c3d", "POINT:FRAMES", match="holds neither")
+    text = str(error)
+    assert "30 frames (POINT:FRAMES)" in text and "45 frames" in text, text
+    assert "disagree on POINT:FRAMES" in text and "the file is damaged" in text, text
+    (tmp_path / "agreeing.c3d").write_bytes(
+        u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 30), last=30)
+    )
+    recording = read_recording(tmp_path / "agreeing.c3d")
+    assert recording.n_frames == 30 and recording.meta["notes"] == []
+
+
+@pytest.mark.parametrize("integer", [False, True])
+@pytest.mark.parametrize("zero", [0.0, -0.0], ids=["0", "-0"])
+def test_c3d_point_scale_of_zero_is_refused(tmp_path, integer, zero):
+    """ezc3d reads the points as floats where POINT:SCALE < 0 and as integers times POINT:SCALE
+    otherwise: a scale of 0, of either sign, makes every coordinate 0."""
+    import ezc3d
+
+    raw = c3d_of_trajectory(tmp_path, "good.c3d", integer=integer)
+    zeroed = u.set_parameter(raw, "POINT", "SCALE", zero)
+    written = struct.unpack_from("<f", zeroed, u.record(raw, "POINT", "SCALE").values)[0]
+    assert written == 0 and np.signbit(written) == np.signbit(zero)
+    (tmp_path / "zero.c3d").write_bytes(zeroed)
+    points = ezc3d.c3d(str(tmp_path / "zero.c3d"))["data"]["points"][:3]
+    assert np.all(points == 0)  # what ezc3d would return
+    expect_error(tmp_path / "zero.c3d", "POINT:SCALE", match=f"POINT:SCALE is {zero:g}: ")
+    error = expect_error(tmp_path / "zero.c3d", "POINT:SCALE", match="every coordinate would be 0")
+    assert "damaged" in str(error)
+
+
+def test_c3d_header_scale_of_minus_zero_stores_analog_samples_as_integers_as_ezc3d_reads_them(tmp_path):
+    """ezc3d takes the analog samples' storage from the header's scale, float only where it is
+    below 0: -0.0 says integers, which POINT:SCALE -1 (floats) contradicts; the file is refused
+    as any whose header and POINT:SCALE store the samples differently."""
+    t, positions = trajectory()
+    analog = np.sin(np.arange(10 * N_FRAMES)[:, None] / 9.0 + np.arange(2))
+    write_c3d(tmp_path / "analog.c3d", t, positions, rate=RATE, analog=analog, analog_rate=10 * RATE)
+    raw = (tmp_path / "analog.c3d").read_bytes()
+    assert read_recording(tmp_path / "analog.c3d").meta["notes"] == []
+    (tmp_path / "minus_zero.c3d").write_bytes(u.header_words(raw, scale=-0.0))
+    expect_error(
+        tmp_path / "minus_zero.c3d",
+        "POINT:SCALE",
+        match="the header's scale -0 stores the samples as integers but POINT:SCALE -1 as floats",
+    )
+
+
+def test_c3d_parameter_section_that_ends_on_the_byte_before_the_data_reads(tmp_path):
+    """Kistler's export ends its parameter records with a zero name length on the last byte
+    before the data: a valid end (ezc3d reads such a file, and writes one here), which the
+    pre-check took for a section running into the data. Without that zero byte, it does."""
+    raw = u.ending_on_the_last_byte(tmp_path / "last.c3d", n_points=3, n_frames=20)
+    assert u.records(raw)[1] == u.data_start(raw) - 1
+    recording = read_recording(tmp_path / "last.c3d")
+    assert recording.labels == ("P0", "P1", "P2") and recording.n_frames == 20
+    assert recording.meta["notes"] == []
+    (tmp_path / "open.c3d").write_bytes(u.patched(raw, (u.data_start(raw) - 1, "<B", 5)))
+    expect_error(tmp_path / "open.c3d", "C3D parameters", match="without an end record; the file is damaged")
+
+
+@pytest.mark.parametrize(
+    ("holds", "says"),
+    [
+        (
+            {"analog_channels": 4, "plates": 2},
+            "it holds 4 analog channels at 1000 Hz and 2 force plates instead",
+        ),
+        ({"rotations": 21}, "it holds 21 rotations (segment poses, the ROTATION group) at 85 Hz instead"),
+        ({}, "it holds no analog channels, force plates or rotations either"),
+    ],
+)
+def test_c3d_without_3d_points_is_refused_as_such_not_as_damaged(tmp_path, holds, says):
+    """Force plates only (Kistler), rotations only (Theia), nothing: POINT:USED = 0. The first
+    file also ends its parameter records on the byte before the data, as Kistler's does."""
+    rotations = holds.pop("rotations", 0)
+    writer = u.ending_on_the_last_byte if holds else u.ezc3d_file
+    raw = writer(tmp_path / "base.c3d", rate=85.0 if rotations else 100.0, **holds)
+    if rotations:
+        import ezc3d
+
+        c3d = ezc3d.c3d(str(tmp_path / "base.c3d"))
+        c3d.add_parameter("ROTATION", "RATE", [85.0])
+        c3d.write(str(tmp_path / "base.c3d"))
+        raw = (tmp_path / "base.c3d").read_bytes()
+    (tmp_path / "none.c3d").write_bytes(u.without_points(raw, rotations=rotations))
+    error = expect_error(tmp_path / "none.c3d", "POINT:USED", match="no 3D points (POINT:USED = 0)")
+    assert says in str(error) and "damaged" not in str(error)
+    assert main([str(tmp_path / "none.c3d")]) == 1
+
+
+def cleanable_c3d(tmp_path: Path) -> tuple[bytes, object]:
+    """A C3D of 91 frames at 100 Hz with the six model markers and three shoulder labels, and
+    the trial that cleans it (its file: ``rec.c3d``, written by the caller)."""
+    from armocap.config import TrialConfig
+
+    n = 91
+    t = np.arange(n) / RATE
+    names = ["EIn", "EOut", "ETip", "WTh", "WPi", "Hand", "S1", "S2", "S3"]
+    positions = {
+        label: np.column_stack(
+            [0.1 * (i + 1) + 0.05 * np.sin(3 * t + i), 1.0 + 0.02 * t**2 * i, -0.3 + 0.04 * np.cos(2 * t)]
+        )
+        for i, label in enumerate(names)
+    }
+    for k, label in enumerate(names[6:]):
+        positions[label] = np.tile([0.2 + 0.03 * (k - 1), 1.2, 0.05 * (k == 2)], (n, 1))
+    write_c3d(tmp_path / "rec.c3d", t, positions, rate=RATE)
+    raw = (tmp_path / "rec.c3d").read_bytes()
+    markers = dict(zip(["el_in", "el_out", "el_tip", "wr_th", "wr_pi", "hand"], names[:6], strict=True))
+    trial = TrialConfig(
+        name="t1",
+        file=tmp_path / "rec.c3d",
+        window=(0.2, 0.69),
+        markers=markers,
+        shoulder=tuple(names[6:]),
+        vertical="+y",
+        height=1.76,
+        mass=75.0,
+        hand_offset=(0.0, 0.0, 0.0),
+        shoulder_max_motion=0.05,
+    )
+    return raw, trial
+
+
+def test_c3d_notes_reach_the_cleaning_summary(tmp_path):
+    from armocap.config import CleaningSettings
+    from armocap.preprocess.cleaning import clean_trial
+
+    raw, trial = cleanable_c3d(tmp_path)
+    (tmp_path / "rec.c3d").write_bytes(u.header_words(raw, last=1149))
+    _, report = clean_trial(trial, CleaningSettings.default())
+    notes = report.to_dict()["notes"]
+    assert any(
+        n.startswith(
+            "recording: the header's frame range 1-1149 (1149 frames) disagrees with POINT:FRAMES = 91"
+        )
+        for n in notes
+    ), notes
+
+
+def counted_elsewhere(tmp_path: Path, *, long_frames=None, trial=None, last: int = 60) -> Path:
+    """60 frames of 6 points written by ezc3d, with POINT:FRAMES set to 65535 ("Reading the
+    frame count": the count is then POINT:LONG_FRAMES, a float, or the TRIAL range, two
+    16-bit words each, low word first) and the header's frame range 1-``last``."""
+    extra = {}
+    if long_frames is not None:
+        extra["POINT", "LONG_FRAMES"] = [float(long_frames)]
+    if trial is not None:
+        extra["TRIAL", "ACTUAL_START_FIELD"] = [trial[0] % 65536, trial[0] // 65536]
+        extra["TRIAL", "ACTUAL_END_FIELD"] = [trial[1] % 65536, trial[1] // 65536]
+    raw = u.ezc3d_file(tmp_path / "base.c3d", n_points=6, n_frames=60, extra=extra)
+    for name in ("ACTUAL_START_FIELD", "ACTUAL_END_FIELD") if trial is not None else ():
+        raw = u.retyped(raw, "TRIAL", name, 2)  # integers, as the format stores them
+    path = tmp_path / "counted.c3d"
+    path.write_bytes(u.header_words(u.set_parameter(raw, "POINT", "FRAMES", -1), last=last))  # 65535
+    return path
+
+
+@pytest.mark.parametrize(
+    ("long_frames", "trial"), [(60, None), (None, (1, 60)), (60, (1, 60)), (60, (70001, 70060))]
+)
+def test_c3d_frame_count_65535_is_read_from_long_frames_or_the_trial_range(tmp_path, long_frames, trial):
+    """Where POINT:FRAMES is 65535, POINT:LONG_FRAMES or the TRIAL range (here one starting past
+    65535, in two words) gives the count; read as ezc3d reads the file before the change."""
+    import ezc3d
+
+    path = counted_elsewhere(tmp_path, long_frames=long_frames, trial=trial)
+    want = ezc3d.c3d(str(tmp_path / "base.c3d"))["data"]["points"]
+    assert ezc3d.c3d(str(path))["data"]["points"].shape[2] > 60  # ezc3d alone reads the padding too
+    recording = read_recording(path)
+    assert recording.n_frames == 60 and recording.meta["notes"] == []
+    got = recording.positions(list(recording.labels))
+    np.testing.assert_allclose(got, want[:3].transpose(2, 1, 0) * 1e-3, rtol=0, atol=1e-12)
+
+
+def test_c3d_long_frames_and_trial_range_that_disagree_are_refused_naming_both(tmp_path):
+    path = counted_elsewhere(tmp_path, long_frames=60, trial=(1, 59))
+    error = expect_error(path, "POINT:LONG_FRAMES", match="the two counts that replace it disagree")
+    text = str(error)
+    assert "POINT:LONG_FRAMES = 60 frames" in text, text
+    assert "TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD = 1..59 (59 frames)" in text, text
+    path = counted_elsewhere(tmp_path, trial=(60, 1))
+    expect_error(path, "TRIAL:ACTUAL_END_FIELD", match="ends at field 1, before it starts (60)")
+
+
+@pytest.mark.parametrize("source", ["long_frames", "trial"])
+def test_c3d_whole_frames_past_the_long_count_are_refused_not_hidden(tmp_path, source):
+    """POINT:FRAMES 65535 and a count of 50 where the data block holds 60 frames: ezc3d would
+    read all 60 (up to 65535), armocap would keep 50 and hide 10; refused. With the header's
+    range 1-60 the header, too, disagrees: refused as a block of the header's layout."""
+    import ezc3d
+
+    counts = {"long_frames": 50} if source == "long_frames" else {"trial": (1, 50)}
+    field = "POINT:LONG_FRAMES" if source == "long_frames" else "TRIAL:ACTUAL_START_FIELD"
+    path = counted_elsewhere(tmp_path, last=50, **counts)
+    assert ezc3d.c3d(str(path))["data"]["points"].shape[2] > 60
+    past = len(path.read_bytes()) - u.data_start(path.read_bytes()) - 50 * 96  # 10 frames and padding
+    assert past >= 512
+    error = expect_error(
+        path, field, match=f"but the data block runs {past} bytes ({past // 96} whole frames"
+    )
+    assert "gives 50 frames" in str(error) and "the file is damaged" in str(error)
+    path = counted_elsewhere(tmp_path, last=60, **counts)
+    expect_error(path, field, match="is the size of the header's layout (60 frames")
+
+
+def test_c3d_of_65535_frames_reads_and_of_more_is_refused_as_ezc3d_reads_only_65535(tmp_path):
+    """ezc3d writes POINT:FRAMES 65535 and the header's range 1-65535 for a take of 65535 frames
+    or more; armocap reads it whole, and refuses a longer one (POINT:LONG_FRAMES 70000), of
+    which ezc3d returns only the first 65535 frames, rather than read part of it."""
+    for n_frames in (65535, 70000):
+        raw = u.ezc3d_file(
+            tmp_path / f"{n_frames}.c3d",
+            n_points=1,
+            n_frames=n_frames,
+            extra={("POINT", "LONG_FRAMES"): [float(n_frames)]},
+        )
+        assert struct.unpack_from("<h", raw, u.record(raw, "POINT", "FRAMES").values)[0] == -1
+        assert struct.unpack_from("<2H", raw, 6) == (1, 65535)
+    recording = read_recording(tmp_path / "65535.c3d")
+    assert recording.n_frames == 65535 and recording.meta["notes"] == []
+    assert recording.positions(["P0"])[-1, 0, 0] == pytest.approx(1e-3 * (100.0 + 65534))
+    error = expect_error(
+        tmp_path / "70000.c3d", "POINT:LONG_FRAMES", match="ezc3d reads only the first 65535"
+    )
+    assert "holds 70000 frames (POINT:LONG_FRAMES)" in str(error) and "damaged" not in str(error)
+
+
+@pytest.mark.parametrize(("group", "name"), [("POINT", "FRAMES"), ("POINT", "USED"), ("ANALOG", "USED")])
+def test_c3d_counts_stored_as_floats_are_refused_naming_the_parameter(tmp_path, group, name):
+    """The C3D format stores POINT:FRAMES, POINT:USED and ANALOG:USED as integers; ezc3d fails
+    on a float one with a message that names no file ('FRAMES parameter is not an INT'). The
+    same value as an int16 in the same place reads."""
+    import ezc3d
+
+    raw = u.ezc3d_file(tmp_path / "base.c3d", n_points=6, n_frames=60, analog_channels=2)
+    (tmp_path / "float.c3d").write_bytes(u.retyped(raw, group, name, 4))
+    with pytest.raises(ValueError, match=f"{name} parameter is not an INT"):
+        ezc3d.c3d(str(tmp_path / "float.c3d"))
+    expect_error(tmp_path / "float.c3d", f"{group}:{name}", match=f"{group}:{name} is stored as a float")
+    (tmp_path / "back.c3d").write_bytes(u.retyped(u.retyped(raw, group, name, 4), group, name, 2))
+    assert read_recording(tmp_path / "back.c3d").n_frames == 60
+
+
+def test_c3d_warning_reaches_the_clean_rules_log_and_the_cleaning_summary(tmp_path):
+    """The clean rule (workflow/scripts/clean.py) runs clean_trial inside step_log: a reader's
+    warning is a WARNING line of the rule's log (and so on the terminal), and a note in
+    cleaning.json; a note that is no warning is not logged as one."""
+    from armocap.config import CleaningSettings
+    from armocap.pipeline.logs import step_log
+    from armocap.preprocess.cleaning import clean_trial
+
+    raw, trial = cleanable_c3d(tmp_path)
+    frame = 4 * 4 * 9
+    assert (91 * frame) % 512  # the data end exactly after frame 91, off a block
+    counted = u.header_words(u.set_parameter(raw, "POINT", "FRAMES", 1149), last=1149)
+    (tmp_path / "rec.c3d").write_bytes(counted[: u.data_start(raw) + 91 * frame])
+    with step_log(tmp_path / "clean.log", "clean t1"):
+        _, report = clean_trial(trial, CleaningSettings.default())
+    (warning,) = [line for line in (tmp_path / "clean.log").read_text().splitlines() if " WARNING " in line]
+    assert f"trial t1: {tmp_path / 'rec.c3d'}: POINT:FRAMES announces 1149 frames" in warning
+    assert "the data block holds 91" in warning and "truncated exactly at a frame boundary" in warning
+    assert "the last 1058 are missing" in warning
+    assert any(
+        n.startswith("recording: POINT:FRAMES announces 1149 frames") for n in report.to_dict()["notes"]
+    )
+    (tmp_path / "rec.c3d").write_bytes(u.header_words(raw, last=1149))  # a note, not a warning
+    with step_log(tmp_path / "clean.log", "clean t1"):
+        _, report = clean_trial(trial, CleaningSettings.default())
+    assert " WARNING " not in (tmp_path / "clean.log").read_text()
+    assert any("disagrees with POINT:FRAMES = 91" in n for n in report.to_dict()["notes"])
+
+
+@pytest.mark.parametrize(
+    ("changed", "field"), [({"n_points": 7}, "POINT:USED"), ({"n_frames": 61}, "POINT:FRAMES")]
+)
+def test_c3d_that_ezc3d_reads_otherwise_than_the_check_foresaw_names_the_count_that_differs(
+    tmp_path, monkeypatch, changed, field
+):
+    """Should ezc3d return other counts than the pre-check found (a case it did not foresee:
+    here the pre-check's layout is changed), the refusal names POINT:USED where the point count
+    differs, else the frame count's field."""
+    import dataclasses
+
+    import armocap.io.c3d as reader
+
+    layout = reader._c3d_layout
+    monkeypatch.setattr(reader, "_c3d_layout", lambda raw: dataclasses.replace(layout(raw), **changed))
+    c3d_of_trajectory(tmp_path, "good.c3d")
+    announced = {"n_points": 6, "n_frames": 60, **changed}
+    expect_error(
+        tmp_path / "good.c3d",
+        field,
+        match=f"ezc3d read 6 points x 60 frames where the parameter section announces "
+        f"{announced['n_points']} (POINT:USED) x {announced['n_frames']} (POINT:FRAMES)",
+    )
+
+
+def test_dec_floats_of_a_c3d_are_read_as_dec_writes_them():
+    """DEC (processor 85) stores a float as two 16-bit words, exponent word first, with a bias
+    that makes the IEEE reading of the swapped bytes four times the value: 1.0 is 80 40 00 00,
+    -0.5 is 00 C0 00 00, 100.0 is C8 43 00 00."""
+    from armocap.io.c3d import _c3d_floats
+
+    raw = bytes([0x80, 0x40, 0, 0, 0x00, 0xC0, 0, 0, 0xC8, 0x43, 0, 0])
+    np.testing.assert_array_equal(_c3d_floats(raw, 0, 3, dec=True), [1.0, -0.5, 100.0])
+    np.testing.assert_array_equal(_c3d_floats(struct.pack("<2f", 1.0, -0.5), 0, 2, dec=False), [1.0, -0.5])
+
+
+@pytest.mark.parametrize("integer", [False, True])
+def test_c3d_in_dec_format_reads_as_the_intel_file_it_was_made_from(tmp_path, integer):
+    """A whole DEC (processor 85) file: the Intel file armocap writes, its header's scale and
+    rate, float parameters and (float storage) samples rewritten in DEC's format. ezc3d reads
+    it as the Intel file, and so does armocap, with the header and parameters decoded alike
+    (no disagreement noted)."""
+    import ezc3d
+
+    from armocap.io.c3d import _c3d_layout
+
+    t, positions = trajectory()
+    analog = np.sin(np.arange(10 * N_FRAMES)[:, None] / 9.0 + np.arange(2))
+    write_c3d(
+        tmp_path / "intel.c3d", t, positions, rate=RATE, integer=integer, analog=analog, analog_rate=1000.0
+    )
+    raw = (tmp_path / "intel.c3d").read_bytes()
+    dec = u.to_dec(raw)
+    assert dec[(dec[0] - 1) * 512 + 3] == 85 and dec[12:16] != raw[12:16]  # the header's scale rewritten
+    (tmp_path / "dec.c3d").write_bytes(dec)
+    intel, other = ezc3d.c3d(str(tmp_path / "intel.c3d")), ezc3d.c3d(str(tmp_path / "dec.c3d"))
+    np.testing.assert_array_equal(other["data"]["points"], intel["data"]["points"])
+    np.testing.assert_array_equal(other["data"]["analogs"], intel["data"]["analogs"])
+    assert _c3d_layout(dec).processor == "DEC" and _c3d_layout(raw).processor == "Intel"
+    want, got = read_recording(tmp_path / "intel.c3d"), read_recording(tmp_path / "dec.c3d")
+    assert got.meta["notes"] == [] and got.meta["storage"] == ("integer" if integer else "float")
+    assert got.rate == RATE and got.labels == LABELS
+    np.testing.assert_array_equal(got.positions(list(LABELS)), want.positions(list(LABELS)))
+    np.testing.assert_array_equal(got.meta["analog"], want.meta["analog"])
+    tol = 0.5 * struct.unpack_from("<f", raw, 12)[0] * 1e-3 * 1.001 if integer else FLOAT_C3D_TOL
+    check_round_trip(got, t, positions, tol)
+
+
+def trc_with_header(tmp_path: Path, name: str, first: str, values: str, *, crlf: bool = False) -> Path:
+    """A TRC written by armocap (41 markers, 238 frames at 100 Hz, mm) with its first line and
+    its values line replaced (the names line is the writer's: tab-separated)."""
+    n = 238
+    t = np.arange(n) / RATE
+    positions = {
+        f"M{i:02d}": np.column_stack([0.1 * i + 0.01 * np.sin(t), 1.0 + 0.01 * np.cos(t), 0.2 + 0 * t])
+        for i in range(41)
+    }
+    path = tmp_path / name
+    write_trc(path, t, positions, rate=RATE)
+    lines = path.read_text().split("\n")
+    lines[0], lines[2] = first, values
+    path.write_bytes(("\r\n" if crlf else "\n").join(lines).encode())
+    return path
+
+
+@pytest.mark.parametrize(
+    ("first", "values", "crlf"),
+    [
+        # older Motion Analysis export (OpenSim's Rajagopal walking data): a first line separated
+        # by spaces, values separated by two tabs
+        ("PathFileType 4 (X/Y/Z) walk.trc", "100.0\t\t100.0\t\t238\t\t41\t\tmm\t100.0\t1\t238", False),
+        ("PathFileType 4 (X/Y/Z) walk.trc", "100.0\t\t100.0\t\t238\t\t41\t\tmm\t100.0\t1\t238", True),
+        ("PathFileType\t4\t(X/Y/Z)\twalk.trc", "100.0\t100.0\t238\t41\tmm\t100.0\t1\t238\t", True),
+        ("PathFileType  4\t(X/Y/Z) walk.trc", "100.0 100.0  238\t41\tmm\t100.0\t1\t238", False),
+    ],
+    ids=["double tabs, spaces in line 1", "double tabs, CRLF", "trailing tab, CRLF", "mixed spaces and tabs"],
+)
+def test_trc_header_values_are_matched_to_their_names(tmp_path, first, values, crlf):
+    recording = read_recording(trc_with_header(tmp_path, "walk.trc", first, values, crlf=crlf))
+    assert recording.rate == 100.0 and recording.n_frames == 238 and len(recording.labels) == 41
+    assert recording.source_units == "mm" and recording.labels[0] == "M00" and recording.labels[-1] == "M40"
+    assert recording.meta["header"]["NumFrames"] == "238" and recording.meta["orig_num_frames"] == "238"
+    np.testing.assert_allclose(recording.positions(["M40"])[0, 0], [4.0, 1.01, 0.2], atol=TEXT_TOL)
+
+
+def test_trc_header_whose_names_and_values_cannot_be_matched_names_both_lines(tmp_path):
+    path = trc_with_header(
+        tmp_path, "short.trc", "PathFileType 4 (X/Y/Z) short.trc", "100.0\t\t100.0\t\t238\t\t41"
+    )
+    error = expect_error(path, "TRC header", match="cannot be matched")
+    text = str(error)
+    names = "DataRate<TAB>CameraRate<TAB>NumFrames<TAB>NumMarkers<TAB>Units<TAB>OrigDataRate<TAB>OrigDataStartFrame<TAB>OrigNumFrames"
+    assert f"8 names (line 2: '{names}')" in text  # every name shows
+    assert "4 values (line 3: '100.0<TAB><TAB>100.0<TAB><TAB>238<TAB><TAB>41')" in text
+
+
+def test_trc_header_with_more_values_than_names_is_refused_as_opensim_refuses_it(tmp_path):
+    """OpenSim's TRC reader refuses a values line whose count differs from the names' (after
+    dropping empty cells): which value is the extra one, the file does not say."""
+    values = "100.0\t100.0\t238\t41\tmm\t100.0\t1\t238\t7"
+    path = trc_with_header(tmp_path, "more.trc", "PathFileType\t4\t(X/Y/Z)\tmore.trc", values)
+    error = expect_error(path, "TRC header", match="8 names (line 2: 'DataRate<TAB>")
+    assert "9 values (line 3: '100.0<TAB>100.0<TAB>238<TAB>41<TAB>mm<TAB>100.0<TAB>1<TAB>238<TAB>7')" in str(
+        error
+    )
+    assert "cannot be matched" in str(error)
+
+
+def test_trc_header_that_pairs_differently_by_white_space_and_by_tabs_is_refused(tmp_path):
+    """An empty OrigDataRate cell and a cell '1 238': 8 tokens and 8 tab cells, which pair
+    OrigDataRate with '1' or with ''; armocap does not choose."""
+    values = "100.0\t100.0\t238\t41\tmm\t\t1 238\t238"
+    path = trc_with_header(tmp_path, "both.trc", "PathFileType\t4\t(X/Y/Z)\tboth.trc", values)
+    error = expect_error(path, "TRC header", match="pair differently by white space and by tabs")
+    text = str(error)
+    assert "line 2: 'DataRate<TAB>CameraRate" in text and "OrigNumFrames'" in text, text
+    assert "line 3: '100.0<TAB>100.0<TAB>238<TAB>41<TAB>mm<TAB><TAB>1 238<TAB>238'" in text, text
+    assert "OrigDataRate: '1' or ''" in text, text

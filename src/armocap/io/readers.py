@@ -10,9 +10,12 @@ Four formats are read into one tidy table (:class:`Recording`):
     ``Mean Marker Error``, ``Marker Quality``), the axis row ``Frame,Time (Seconds),X,Y,Z,...``
     and the data rows; occluded samples are empty cells.
 ``c3d``
-    C3D (integer or float storage), read with :mod:`ezc3d`.
+    C3D (integer or float storage), read with :mod:`ezc3d` once its header and parameter
+    section are checked; by the parameter section where the header disagrees with it
+    (:func:`armocap.io.c3d._c3d_layout`, after *The C3D File Format User Guide*).
 ``trc``
-    OpenSim / Motion Analysis TRC (``PathFileType 4``), tab-separated.
+    OpenSim / Motion Analysis TRC (``PathFileType 4``): tab-separated rows, the header's values
+    matched to its names by white-space tokens.
 ``vicon_csv``
     Vicon Nexus CSV export, its 'Trajectories' section (``Subject:Marker`` labels, a units
     row); never chosen from the extension, which ``.csv`` gives to ``optitrack_csv``.
@@ -152,9 +155,12 @@ def read_recording(
 def describe(recording: Recording) -> list[str]:
     """Lines describing a recording: format, units, rate, duration, and each label's samples.
 
-    For each label: the samples missing, the times of its first and last sample (s from the
-    first sample of the file) and its median position (m), so that the labels, the window and
-    the vertical axis (the coordinate in which the shoulder is highest) can be chosen.
+    The reader's notes (``meta['notes']``: what the file says in two ways, and which was read)
+    follow the rate, as ``warning:`` lines those that may mean a damaged file
+    (``meta['warnings']``). For each label: the samples missing, the times of its first and last
+    sample (s from the first sample of the file) and its median position (m), so that the
+    labels, the window and the vertical axis (the coordinate in which the shoulder is highest)
+    can be chosen.
     """
     times = recording.times()
     t0 = float(times[0])
@@ -167,9 +173,15 @@ def describe(recording: Recording) -> list[str]:
         f"units: {recording.source_units} (read as metres)",
         f"rate: {recording.rate:g} Hz, {recording.n_frames} frames, "
         f"{float(times[-1]) - t0:.3f} s (the file's clock starts at {t0:g} s)",
-        f"labels ({len(recording.labels)}): samples missing, first and last sample present (s "
-        f"from the first sample), median x y z (m):",
     ]
+    warnings = recording.meta.get("warnings", [])
+    lines += [
+        f"{'warning' if note in warnings else 'note'}: {note}" for note in recording.meta.get("notes", [])
+    ]
+    lines.append(
+        f"labels ({len(recording.labels)}): samples missing, first and last sample present (s "
+        f"from the first sample), median x y z (m):"
+    )
     width = max(len(label) for label in recording.labels)
     for j, label in enumerate(recording.labels):
         seen = np.flatnonzero(present[:, j])
