@@ -19,17 +19,15 @@ import json
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_pipeline import scratch
+from bench_pipeline import run, scratch
 
 PAPER_GRID = {"grid": {"ablation": None}}
 LEVERS: dict[str, dict[str, Any]] = {
@@ -62,18 +60,7 @@ def run_lever(overlay: dict[str, Any], cores: int) -> tuple[float, dict[str, dic
         for key, value in overlay.items():
             merged[key] = {**merged.get(key, {}), **value} if isinstance(value, dict) else value
         extra.write_text(yaml.safe_dump(merged))
-        env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-        t0 = time.perf_counter()
-        done = subprocess.run(
-            [sys.executable, "-m", "snakemake", f"-j{cores}", "--configfile", str(extra)],
-            cwd=project,
-            env=env,
-            capture_output=True,
-            text=True,
-        )
-        wall = time.perf_counter() - t0
-        if done.returncode != 0:
-            sys.exit(f"snakemake failed for {overlay}:\n{done.stderr[-3000:]}")
+        wall = run(project, cores, "--configfile", str(extra))
         return wall, grid_stats(project / "results")
 
 

@@ -35,11 +35,12 @@ def scratch(dest: Path) -> Path:
     return dest
 
 
-def run(project: Path, cores: int) -> float:
+def run(project: Path, cores: int, *extra: str) -> float:
+    """Wall time (s) of ``snakemake -j<cores> [extra...]`` in ``project``, threads pinned to one."""
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     t0 = time.perf_counter()
     done = subprocess.run(
-        [sys.executable, "-m", "snakemake", f"-j{cores}"],
+        [sys.executable, "-m", "snakemake", f"-j{cores}", *extra],
         cwd=project,
         env=env,
         capture_output=True,
@@ -47,7 +48,7 @@ def run(project: Path, cores: int) -> float:
     )
     wall = time.perf_counter() - t0
     if done.returncode != 0:
-        sys.exit(f"snakemake failed:\n{done.stderr[-3000:]}")
+        sys.exit(f"snakemake {' '.join(extra)} failed:\n{done.stderr[-3000:]}")
     return wall
 
 
