@@ -65,9 +65,22 @@ def alive(name: str, pid: int) -> bool:
         return False
 
 
+def job_processes() -> list[int]:
+    """The processes of the jobs of .ci/slurm-up's cluster (SLURM_CLUSTER_NAME=armocap)."""
+    found = []
+    for environ in Path("/proc").glob("[0-9]*/environ"):
+        try:
+            if b"SLURM_CLUSTER_NAME=armocap" in environ.read_bytes().split(b"\0"):
+                found.append(int(environ.parent.name))
+        except OSError:  # ended meanwhile, or not ours to read
+            continue
+    return found
+
+
 def slurm_down(slurm: Slurm) -> None:
     """Stop the daemons that :func:`slurm_up` started, by their process ids (.ci/slurm-down),
-    and check that each one has ended; a SLURM found running is left as it was."""
+    and check that each one has ended, and every process of the cluster's jobs with them; a
+    SLURM found running is left as it was."""
     if not slurm.started:
         return
     done = subprocess.run(
@@ -75,6 +88,7 @@ def slurm_down(slurm: Slurm) -> None:
     )
     assert done.returncode == 0, done.stdout + done.stderr
     assert [f"{n} ({p})" for n, p in slurm.started if alive(n, p)] == []
+    assert job_processes() == [], done.stdout
 
 
 @dataclass(frozen=True)
