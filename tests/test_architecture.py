@@ -139,6 +139,41 @@ def test_a_hash_changes_exactly_when_its_closure_changes(package_copy) -> None:
     assert {"solve", "marker_fit", "ik"} <= changed and not {"clean", "sta_stats", "summary"} & changed
 
 
+def test_the_import_cache_gives_the_same_hashes_and_follows_edits(
+    package_copy, tmp_path, monkeypatch
+) -> None:
+    """Kept between runs, keyed by each file's text: the same hashes as parsing, no parse on a
+    second run, a new import seen after an edit, and a damaged cache file ignored."""
+    scripts = sorted(SCRIPTS.glob("*.py"))
+
+    def hashes() -> dict[str, str]:
+        codehash._imported_modules.cache_clear()
+        codehash._hash_files.cache_clear()
+        return {s.stem: codehash.script_code_hash(s) for s in scripts}
+
+    cache = tmp_path / "cache" / "code_imports.json"
+    codehash.use_import_cache(None)
+    parsed = hashes()
+    codehash.use_import_cache(cache)
+    assert hashes() == parsed and cache.is_file()
+    codehash.use_import_cache(cache)  # a new run: every import set comes from the file
+    with monkeypatch.context() as m:
+        m.setattr(codehash.ast, "parse", lambda *a, **k: pytest.fail("parsed although cached"))
+        assert hashes() == parsed
+    # an edit that adds an import: parsed again, and the closure grows by that module
+    edited = package_copy / "names.py"
+    edited.write_text(edited.read_text() + "\nfrom armocap.plots import style  # noqa\n")
+    codehash.use_import_cache(cache)
+    after = hashes()
+    closure = {p.relative_to(package_copy).as_posix() for p in codehash.script_closure(SCRIPTS / "solve.py")}
+    assert "plots/style.py" in closure and after["solve"] != parsed["solve"]
+    cache.write_text("{not json")
+    codehash.use_import_cache(cache)
+    assert hashes() == after
+    codehash.use_import_cache(None)
+    codehash._imported_modules.cache_clear()
+
+
 def test_every_rule_hashes_its_own_script() -> None:
     """Each rule with a script passes ``code=script_code("<that script>")``: no list by hand."""
     rules = ROOT.glob("workflow/rules/*.smk")

@@ -8,7 +8,7 @@ from snakemake.logging import logger
 from armocap.config import has_wheel, merged_cleaning, validate_config
 from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
-from armocap.pipeline.codehash import script_code_hash
+from armocap.pipeline.codehash import script_code_hash, use_import_cache
 from armocap.pipeline.variants import BASE, plan
 from armocap.plots.plan import (
     GRID_FIGURES,
@@ -60,6 +60,10 @@ wildcard_constraints:
     objective=one_of(GRID_OBJECTIVES),
     init=one_of(INITS),
     rate=r"[1-9][0-9]*",
+
+
+# the parsed imports behind the code hashes, kept between runs (keyed by each file's text)
+use_import_cache(Path(".snakemake") / "armocap" / "code_imports.json")
 
 
 def script_code(name):

@@ -5,18 +5,65 @@ Each rule therefore receives, as a parameter, :func:`script_code_hash` of its ow
 of every ``armocap`` module the script imports, followed transitively (with the ``__init__.py``
 of every package on the way, which an import runs too). No list is kept by hand, so an edit under
 ``src/`` reruns exactly the rules whose scripts import the edited module, directly or not.
+
+Finding the imports means parsing every module, about 0.3 s for the whole package, which a
+Snakefile would pay on every invocation (a no-op rerun included).  :func:`use_import_cache`
+keeps the parsed import sets in a JSON file keyed by the SHA-256 of each file's text: a file is
+parsed again only when its text changes, and the hashes are the same with or without the cache.
 """
 
 from __future__ import annotations
 
 import ast
 import hashlib
-from collections.abc import Iterable
+import json
+import os
+import tempfile
+from collections.abc import Iterable, Iterator
 from functools import cache
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 """The ``armocap`` package directory whose files are hashed."""
+
+_CACHE_VERSION = 1
+_cache_file: Path | None = None
+_cache: dict[str, list[str]] = {}
+
+
+def use_import_cache(path: str | Path | None) -> None:
+    """Keep the parsed import sets in ``path`` (a JSON file, created with its directory when
+    first written; None: no file).  An unreadable or foreign file is ignored and rewritten."""
+    global _cache_file, _cache
+    _cache_file = None if path is None else Path(path)
+    _cache = {}
+    if _cache_file is None:
+        return
+    try:
+        data = json.loads(_cache_file.read_text())
+    except (OSError, ValueError):
+        return
+    if (
+        isinstance(data, dict)
+        and data.get("version") == _CACHE_VERSION
+        and isinstance(data.get("imports"), dict)
+    ):
+        _cache = {k: v for k, v in data["imports"].items() if isinstance(v, list)}
+
+
+def _save_cache() -> None:
+    """Write the cache atomically (a concurrent Snakemake in the same directory loses at most
+    an entry, which is parsed again)."""
+    if _cache_file is None:
+        return
+    try:
+        _cache_file.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=_cache_file.parent, prefix=_cache_file.name, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            json.dump({"version": _CACHE_VERSION, "imports": dict(sorted(_cache.items()))}, f)
+        os.replace(tmp, _cache_file)
+    except OSError:
+        pass  # a cache that cannot be written costs time, never a result
 
 
 def _module_file(name: str) -> Path | None:
@@ -41,16 +88,38 @@ def imported_modules(path: Path) -> set[str]:
 
 @cache
 def _imported_modules(path: str, mtime_ns: int, size: int) -> frozenset[str]:
-    tree = ast.parse(Path(path).read_text(), filename=path)
+    text = Path(path).read_text()
+    key = hashlib.sha256(text.encode()).hexdigest()
+    if key in _cache:
+        return frozenset(_cache[key])
     found: set[str] = set()
-    for node in ast.walk(tree):
+    for node in _statements(ast.parse(text, filename=path).body):
         if isinstance(node, ast.Import):
             found |= {a.name for a in node.names if a.name.split(".")[0] == "armocap"}
         elif isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "armocap":
             found.add(node.module)
             found |= {f"{node.module}.{a.name}" for a in node.names}
     parents = {".".join(m.split(".")[:i]) for m in found for i in range(1, m.count(".") + 1)}
-    return frozenset(found | parents)
+    modules = frozenset(found | parents)
+    if _cache_file is not None:
+        _cache[key] = sorted(modules)
+        _save_cache()
+    return modules
+
+
+def _statements(body: Iterable[ast.stmt]) -> Iterator[ast.stmt]:
+    """Every statement of ``body``, nested ones included (an import is always a statement, so
+    the expressions, most of a tree, need no visit)."""
+    for node in body:
+        yield node
+        for field in ("body", "orelse", "finalbody"):
+            inner = getattr(node, field, None)
+            if isinstance(inner, list):
+                yield from _statements(inner)
+        for handler in getattr(node, "handlers", None) or ():
+            yield from _statements(handler.body)
+        for case in getattr(node, "cases", None) or ():
+            yield from _statements(case.body)
 
 
 def module_closure(modules: Iterable[str]) -> list[Path]:
