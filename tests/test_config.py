@@ -455,3 +455,18 @@ def test_the_schema_enums_are_the_names() -> None:
     assert tuple(trial["clusters"]["properties"]) == BODY_NAMES
     pairs = schema["properties"]["sta"]["properties"]["pairs"]["default"]
     assert {m for p in pairs for m in (p["a"], p["b"])} <= set(MODEL_MARKERS)
+
+
+def test_load_yaml_reads_as_pyyamls_safe_loader_and_reports_its_errors(tmp_path) -> None:
+    """libyaml parses where PyYAML has it; the values and the error messages stay the safe loader's."""
+    import yaml
+
+    for path in [*ROOT.glob("config/*.yaml"), *ROOT.glob("profiles/*/*.yaml")]:
+        assert load_yaml(path) == yaml.safe_load(path.read_text()), path
+    bad = tmp_path / "broken.yaml"
+    bad.write_text("trials:\n  a: [1, 2\n  b: 3\n")
+    with pytest.raises(yaml.YAMLError) as expected:
+        yaml.safe_load(bad.read_text())
+    with pytest.raises(ConfigError, match="not valid YAML") as got:
+        load_yaml(bad)
+    assert str(expected.value) in str(got.value) and str(bad) in str(got.value)

@@ -30,11 +30,25 @@ STANDARD_GRAVITY = 9.81
 """m/s^2, the value the design notes prescribe (rounded standard gravity)."""
 
 
+_FAST_LOADER = getattr(yaml, "CSafeLoader", None)
+"""libyaml's safe loader, None where PyYAML was built without libyaml."""
+
+
 def load_yaml(path: str | Path) -> Any:
-    """Read a YAML file; a syntax error is a ConfigError naming the file."""
+    """Read a YAML file; a syntax error is a ConfigError naming the file.
+
+    Parsed by libyaml where PyYAML has it (six times faster; every Snakemake invocation reads
+    the config and the schema), with PyYAML's own safe loader's results; a file libyaml refuses
+    is parsed again by the pure-Python loader, so that the error message is always that one's."""
     path = Path(path)
     try:
-        return yaml.safe_load(path.read_text())
+        text = path.read_text()
+        if _FAST_LOADER is not None:
+            try:
+                return yaml.load(text, Loader=_FAST_LOADER)  # libyaml safe loader
+            except yaml.YAMLError:
+                pass
+        return yaml.safe_load(text)
     except FileNotFoundError as exc:
         raise ConfigError("file not found", file=path) from exc
     except yaml.YAMLError as exc:
