@@ -1,0 +1,341 @@
+"""Lever study: the DMOCC problems in FATROP's stage form, against the pipeline's IPOPT solves.
+
+Run: ``python benchmarks/bench_fatrop.py [--rates 13] [--max-duration 5]``.  Prints the machine,
+then per objective and rate (the shipped trial, N = 49, the config's first initial guess) both
+solvers' status, iterations and objective, and the solvers' own time per iteration (wall time
+of the solve minus the NLP function evaluations: the linear algebra, line search and
+bookkeeping, which is what the solver choice changes); then the same for min_torque_change at
+n = 1 on synthetic trials of 2 s and more (N = 199, 499, 999) with the log-log slope of that
+time per iteration in N.  Never asserts on time.
+
+FATROP (Vanroye et al. 2023, "FATROP: A Fast Constrained Optimal Control Problem Solver for
+Robot Trajectory Optimization and Control", IROS) is an interior-point method whose Newton
+steps come from a Riccati recursion over the stages, in time linear in N; it needs the NLP in
+stage form: variables x_0, u_0, x_1, u_1, ..., x_N, the dynamics x_{k+1} = f_k(x_k, u_k) and
+constraints and costs that each depend on one stage's (x_k, u_k).  The pipeline's problem
+(docs/method.md#optimal-control-problems) has the dynamics already, q_{k+1} = F_d(u_{k+1}, q_k),
+but eq. 2 couples three nodes and eq. 5 all of them, so the stage state is lifted:
+
+* x_0 = q_0 (fixed by 36 path equalities), u_k = (u_{k+1}, tau_k) for k = 0..N-1;
+* x_k = (q_k, q_{k-1}, tau_{k-1}, sigma_k) for k = 1..N (80), sigma_k = sum_{j<k} S_j(q_j)
+  the running marker residual sum, with f_k = (F_d(u_{k+1}, q_k), q_k, tau_k, sigma_k + S_k);
+* path constraints: at stage 0 eq. 3 with q_1 = F_d(u_1, q_0); at k = 1..N-1 eq. 2 with
+  q_{k+1} = F_d(u_{k+1}, q_k) substituted; at N eq. 5, (sigma_N + S_N(q_N)) / epsilon - 1 <= 0;
+* costs per stage: h/2 tau_k^T tau_k (min_torque), h/2 ||(tau_k - tau_{k-1}) / h||^2 for
+  k >= 1 (min_torque_change), the constant 1 at stage 0 (feasible).
+
+The same problem as the pipeline's (the same solutions), reformulated; the NLP is expanded to
+one SX graph so that CasADi's derivatives are fast enough to run the grid (its build time is
+printed apart).  Fixed shoulder and no task contact only (the shipped trial).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import bench_ocp as bo
+from armocap.mechanics.dnsm import Mechanics
+from armocap.model.arm import N_DOF, N_Q
+from armocap.names import GRID_OBJECTIVES
+from armocap.ocp.guess import Guess, included_nodes, initial_guess
+from armocap.ocp.problem import build_problem, weighted_squared_residuals
+from armocap.ocp.solver import OCPSettings, SolverSettings, epsilon_for, fit_weights, run_solve
+from armocap.ocp.steps import TrialData
+
+NX = 2 * N_Q + N_DOF + 1  # x_k = (q_k, q_{k-1}, tau_{k-1}, sigma_k), k >= 1
+NU = 2 * N_DOF  # u_k = (u_{k+1}, tau_k)
+
+
+@dataclass
+class StageForm:
+    """One objective's NLP in stage form over N steps, with its FATROP solver."""
+
+    n: int
+    objective: str
+    nx: list[int]
+    nu: list[int]
+    ng: list[int]
+    solver: ca.Function
+    build_s: float
+
+    def offsets(self) -> list[tuple[int, int]]:
+        """(offset of x_k, offset of u_k) in the decision vector, k = 0..N."""
+        out, off = [], 0
+        for k in range(self.n + 1):
+            out.append((off, off + self.nx[k]))
+            off += self.nx[k] + self.nu[k]
+        return out
+
+    def pack(self, guess: Guess, sigma: np.ndarray) -> np.ndarray:
+        """Decision vector from a pipeline guess and the running sums sigma_1..sigma_N."""
+        parts = []
+        for k in range(self.n + 1):
+            if k == 0:
+                parts.append(guess.q[0])
+            else:
+                parts.append(np.concatenate([guess.q[k], guess.q[k - 1], guess.tau[k - 1], [sigma[k - 1]]]))
+            if k < self.n:
+                parts.append(np.concatenate([guess.u[k], guess.tau[k]]))
+        return np.concatenate(parts)
+
+    def bounds(self, u_bound: float | None, tau_bound: float | None) -> tuple[np.ndarray, np.ndarray]:
+        size = sum(self.nx) + sum(self.nu)
+        lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
+        for _, ou in self.offsets()[: self.n]:
+            if u_bound is not None:
+                lbx[ou : ou + N_DOF], ubx[ou : ou + N_DOF] = -u_bound, u_bound
+            if tau_bound is not None:
+                lbx[ou + N_DOF : ou + NU], ubx[ou + N_DOF : ou + NU] = -tau_bound, tau_bound
+        return lbx, ubx
+
+    def g_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        rows = sum(self.nx[1:]) + sum(self.ng)
+        lbg, ubg = np.zeros(rows), np.zeros(rows)
+        if self.objective in GRID_OBJECTIVES:
+            lbg[-1] = -np.inf
+        return lbg, ubg
+
+
+def build_stage_form(mech: Mechanics, n: int, objective: str) -> StageForm:
+    """The NLP of ``objective`` in FATROP's stage form (module docstring), and its solver."""
+    if mech.moving:
+        sys.exit("bench_fatrop: the stage form is written for a fixed shoulder (the shipped trial)")
+    t0 = time.perf_counter()
+    h, m = mech.h, mech.n_markers
+    hard = objective in GRID_OBJECTIVES
+    q, qp = ca.SX.sym("q", N_Q), ca.SX.sym("qp", N_Q)
+    u, tp, t = ca.SX.sym("u", N_DOF), ca.SX.sym("tp", N_DOF), ca.SX.sym("t", N_DOF)
+    sig, q0 = ca.SX.sym("sig"), ca.SX.sym("q0", N_Q)
+    mb, w, inv_eps = ca.SX.sym("mb", 3 * m), ca.SX.sym("w", m), ca.SX.sym("inv_eps")
+    d = ca.mtimes(ca.DM(mech.marker_matrix), q) - mb
+    s_k = sum(w[j] * ca.sumsqr(d[3 * j : 3 * j + 3]) for j in range(m))
+    s_pt = ca.DM(np.asarray(mech.shoulder_point, dtype=float))
+    q_next = mech.reparametrise(u, q, s_pt, s_pt)
+    x_k, u_k = ca.vertcat(q, qp, tp, sig), ca.vertcat(u, t)
+    dyn0 = ca.Function("dyn0", [q, u_k, mb, w], [ca.vertcat(q_next, q, t, s_k)])
+    start = mech.start_residual(q, q_next, t, ca.DM.zeros(N_Q)) / h
+    path0 = ca.Function("path0", [q, u_k, q0], [ca.vertcat(q - q0, start)])
+    dyn = ca.Function("dyn", [x_k, u_k, mb, w], [ca.vertcat(q_next, q, t, sig + s_k)])
+    path = ca.Function("path", [x_k, u_k], [mech.del_residual(qp, q, q_next, tp, t) / h])
+    if objective == "min_torque_change":
+        cost0, cost = ca.SX(0.0), 0.5 * h * ca.sumsqr((t - tp) / h)
+    elif objective == "min_torque":
+        cost0 = cost = 0.5 * h * ca.sumsqr(t)
+    elif objective == "feasible":
+        cost0, cost = ca.SX(1.0), ca.SX(0.0)
+    else:
+        sys.exit(f"bench_fatrop: objective {objective!r} is not in the grid {GRID_OBJECTIVES}")
+    cost0_f = ca.Function("cost0", [q, u_k], [cost0])
+    cost_f = ca.Function("cost", [x_k, u_k], [cost])
+    eq5 = ca.Function("eq5", [x_k, mb, w, inv_eps], [(sig + s_k) * inv_eps - 1.0])
+
+    nx = [N_Q] + [NX] * n
+    nu = [NU] * n + [0]
+    ng = [N_Q + N_DOF] + [N_DOF] * (n - 1) + [1 if hard else 0]
+    v = ca.MX.sym("v", sum(nx) + sum(nu))
+    n_p = N_Q + 4 * m * (n + 1) + 1  # the pipeline's parameters: q_0, mbar, w, 1/epsilon
+    p = ca.MX.sym("p", n_p)
+    mbar = ca.reshape(p[N_Q : N_Q + 3 * m * (n + 1)], 3 * m, n + 1)
+    wts = ca.reshape(p[N_Q + 3 * m * (n + 1) : N_Q + 4 * m * (n + 1)], m, n + 1)
+    xs, us, off = [], [], 0
+    for k in range(n + 1):
+        xs.append(v[off : off + nx[k]])
+        off += nx[k]
+        us.append(v[off : off + nu[k]])
+        off += nu[k]
+    x_mid, u_mid = ca.horzcat(*xs[1:n]), ca.horzcat(*us[1:n])
+    f_mid = dyn.map(n - 1)(x_mid, u_mid, mbar[:, 1:n], wts[:, 1:n])
+    c_mid = path.map(n - 1)(x_mid, u_mid)
+    g = [xs[1] - dyn0(xs[0], us[0], mbar[:, 0], wts[:, 0]), path0(xs[0], us[0], p[:N_Q])]
+    for k in range(1, n):
+        g += [xs[k + 1] - f_mid[:, k - 1], c_mid[:, k - 1]]
+    if hard:
+        g.append(eq5(xs[n], mbar[:, n], wts[:, n], p[n_p - 1]))
+    f = cost0_f(xs[0], us[0]) + ca.sum2(cost_f.map(n - 1)(x_mid, u_mid))
+    opts: dict[str, Any] = {
+        "structure_detection": "manual",
+        "N": n,
+        "nx": nx,
+        "nu": nu,
+        "ng": ng,
+        "expand": True,
+        "print_time": False,
+        "fatrop": {"print_level": 0, "tol": 1e-8},
+    }
+    solver = ca.nlpsol("fatrop_dmocc", "fatrop", {"x": v, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
+    return StageForm(n, objective, nx, nu, ng, solver, time.perf_counter() - t0)
+
+
+@dataclass
+class Outcome:
+    status: str
+    iterations: int
+    objective: float
+    wall_s: float
+    own_s: float  # the solver's own time: wall minus NLP function evaluations
+
+
+def fatrop_solve(
+    form: StageForm, data: TrialData, guess: Guess, rate: int, epsilon: float, settings: OCPSettings
+) -> Outcome:
+    mech, n = data.mech, form.n
+    nodes = included_nodes(n, rate)
+    w = fit_weights(mech, data.mbar, nodes)
+    layout = build_problem(mech, n, "feasible").layout  # the pipeline's parameter packing
+    hard = form.objective in GRID_OBJECTIVES
+    p = layout.pack_p(data.model.q0, data.mbar, w, epsilon if hard else math.inf)
+    residual = weighted_squared_residuals(mech, guess.q, data.mbar, w)  # (N+1, m)
+    sigma = np.cumsum(residual.sum(axis=1))[:n]  # sigma_k = sum_{j<k} S_j
+    lbx, ubx = form.bounds(settings.u_bound, settings.tau_bound)
+    lbg, ubg = form.g_bounds()
+    t0 = time.perf_counter()
+    sol = form.solver(x0=form.pack(guess, sigma), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    wall = time.perf_counter() - t0
+    stats = form.solver.stats()
+    ft = stats.get("fatrop", {})
+    evals = sum(float(v) for k, v in ft.items() if k.startswith("eval_") and k.endswith("_time"))
+    own = float(ft.get("time_total", wall)) - evals
+    return Outcome(
+        "success" if stats.get("success") else f"failed ({stats.get('return_status')})",
+        int(stats.get("iter_count", -1)),
+        float(sol["f"]),
+        wall,
+        own,
+    )
+
+
+def ipopt_solve(
+    data: TrialData, objective: str, guess: Guess, rate: int, epsilon: float, settings: OCPSettings,
+    solver: SolverSettings,
+) -> Outcome:  # fmt: skip
+    problem = build_problem(data.mech, data.n_steps, objective, stages=data.stages)
+    with bo.capture_nlpsol() as made:
+        t0 = time.perf_counter()
+        r = run_solve(
+            data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=rate, init="linear", guess=guess,
+            epsilon=epsilon, settings=settings, solver=solver,
+        )  # fmt: skip
+        wall = time.perf_counter() - t0
+    own = float(made[-1].stats().get("t_wall_total", wall)) - bo.eval_seconds(made[-1])
+    return Outcome(r.status, r.iterations, r.objective, wall, own)
+
+
+def per_iteration(o: Outcome) -> float:
+    return o.own_s / max(o.iterations, 1)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--rates", type=int, default=13, help="rates n = 1..RATES of the grid (default 13)")
+    parser.add_argument(
+        "--max-duration",
+        type=float,
+        default=5.0,
+        help="longest synthetic trial of the scaling (s; 10: N = 999)",
+    )
+    args = parser.parse_args()
+    print(f"platform: {platform.platform()}; cpu count {os.cpu_count()}; CasADi {ca.__version__}")
+    print(f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')}; load average {bo.load()}")
+    cfg = bo.load_config()
+    settings = OCPSettings.from_dict(cfg["ocp"])
+    solver = SolverSettings.from_dict(cfg["solver"])
+    init = cfg["grid"]["inits"][0]
+    work = Path(tempfile.mkdtemp(prefix="bench_fatrop_"))
+    data = bo.prepare_trial(cfg, work)
+    residual, _ = bo.marker_fit(data, settings, solver)
+    n = data.n_steps
+
+    print(f"\ngrid: the shipped trial, N = {n}, guess {init!r}, rates 1..{args.rates}")
+    print(
+        f"  {'objective':<18s} {'n':>2s}  {'IPOPT':<24s} {'FATROP':<24s} {'rel. diff':>9s}  own s/it IPOPT, FATROP"
+    )
+    summary: dict[str, list[tuple[Outcome, Outcome]]] = {}
+    for objective in GRID_OBJECTIVES:
+        form = build_stage_form(data.mech, n, objective)
+        print(f"  ({objective}: stage form built and expanded in {form.build_s:.1f} s)")
+        for rate in range(1, args.rates + 1):
+            guess = initial_guess(
+                data.mech,
+                data.model.q0,
+                data.ik_q,
+                rate,
+                init,
+                u_bound=settings.u_bound,
+                shoulder=data.shoulder,
+            )
+            eps = epsilon_for(residual, included_nodes(n, rate), settings)
+            a = ipopt_solve(data, objective, guess, rate, eps, settings, solver)
+            b = fatrop_solve(form, data, guess, rate, eps, settings)
+            rel = abs(b.objective - a.objective) / max(abs(a.objective), 1e-300)
+            print(
+                f"  {objective:<18s} {rate:2d}  {a.status[:10]:<10s} {a.iterations:3d} it {a.objective:9.4g}  "
+                f"{b.status[:10]:<10s} {b.iterations:3d} it {b.objective:9.4g}  {rel:9.1e}  "
+                f"{per_iteration(a) * 1e3:6.1f} ms, {per_iteration(b) * 1e3:6.1f} ms",
+                flush=True,
+            )
+            summary.setdefault(objective, []).append((a, b))
+    print("\nsummary per objective: successes, iterations (sum), median own time per iteration")
+    for objective, pairs in summary.items():
+        for label, idx in (("IPOPT", 0), ("FATROP", 1)):
+            outs = [pair[idx] for pair in pairs]
+            ok = sum(o.status == "success" for o in outs)
+            its = sum(o.iterations for o in outs)
+            med = statistics.median(per_iteration(o) for o in outs)
+            print(
+                f"  {objective:<18s} {label:<6s} {ok:2d}/{len(outs)} success, {its:4d} it, {med * 1e3:6.1f} ms/it"
+            )
+        same = sum(
+            a.status == b.status == "success"
+            and abs(b.objective - a.objective) <= 1e-6 * max(abs(a.objective), 1e-300)
+            for a, b in pairs
+        )
+        print(f"  {objective:<18s} objectives within 1e-6 relative: {same}/{len(pairs)}")
+
+    print("\nscaling: min_torque_change, n = 1, synthetic trials (own time per iteration)")
+    points = [(n, summary["min_torque_change"][0])]
+    duration = 2.0
+    while duration <= args.max_duration + 1e-9:
+        trial = bo.synthetic_trial(cfg, work, duration, max(1, int(round(duration / 2))))
+        res, _ = bo.marker_fit(trial, settings, solver)
+        guess = initial_guess(
+            trial.mech, trial.model.q0, trial.ik_q, 1, init, u_bound=settings.u_bound, shoulder=trial.shoulder
+        )
+        eps = epsilon_for(res, included_nodes(trial.n_steps, 1), settings)
+        form = build_stage_form(trial.mech, trial.n_steps, "min_torque_change")
+        a = ipopt_solve(trial, "min_torque_change", guess, 1, eps, settings, solver)
+        b = fatrop_solve(form, trial, guess, 1, eps, settings)
+        rel = abs(b.objective - a.objective) / max(abs(a.objective), 1e-300)
+        print(
+            f"  N = {trial.n_steps:4d}: IPOPT {a.status[:10]} {a.iterations} it, wall {a.wall_s:.2f} s, own "
+            f"{per_iteration(a) * 1e3:.1f} ms/it; FATROP {b.status[:10]} {b.iterations} it, wall {b.wall_s:.2f} s, "
+            f"own {per_iteration(b) * 1e3:.1f} ms/it (build {form.build_s:.1f} s); objectives {rel:.1e} apart",
+            flush=True,
+        )
+        points.append((trial.n_steps, (a, b)))
+        duration = {2.0: 5.0, 5.0: 10.0}.get(duration, duration * 2)
+    if len(points) > 1:
+        ns = np.log([pt[0] for pt in points])
+        for label, idx in (("IPOPT", 0), ("FATROP", 1)):
+            ys = np.log([per_iteration(pt[1][idx]) for pt in points])
+            print(f"  log-log slope of the own time per iteration, {label}: {np.polyfit(ns, ys, 1)[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
