@@ -17,6 +17,7 @@ import pytest
 
 from armocap.pipeline import codehash
 from workflow_util import ROOT, edit_config, scratch_project, snakemake, snakemake_env
+from workflow_util import reproducible_outputs as byte_outputs
 
 pytestmark = pytest.mark.slow
 
@@ -93,18 +94,8 @@ def test_second_run_does_nothing(project) -> None:
 
 
 def reproducible_outputs(project) -> dict[str, bytes]:
-    """The files that the same config and data must give byte for byte: the grid table, the
-    per-node errors and every trajectory (stats.json and timings.tsv hold wall-clock times)."""
-    res = project / "results" / "steering"
-    files = [
-        res / "metrics" / "errors.tsv",
-        res / "metrics" / "error_evolution.tsv",
-        res / "marker_fit" / "trajectory.tsv",
-        res / "baseline" / "ik_spline.tsv",
-        *sorted((res / "solves").rglob("trajectory.tsv")),
-    ]
-    assert len(files) == 4 + 2 * 2 * len(RATES)
-    return {str(p.relative_to(project)): p.read_bytes() for p in files}
+    """The grid run's byte-for-byte outputs (2 objectives x 2 guesses x the rates)."""
+    return byte_outputs(project, 2 * 2 * len(RATES))
 
 
 def test_a_second_run_from_clean_gives_the_same_bytes(project, tmp_path) -> None:

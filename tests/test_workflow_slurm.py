@@ -17,6 +17,7 @@ import pytest
 
 from slurm_util import Slurm, job_comment, slurm_down, slurm_up, squeue, submissions
 from workflow_util import ROOT, edit_config, scratch_project, snakemake, snakemake_env
+from workflow_util import reproducible_outputs as byte_outputs
 
 RATES = [1, 4]
 CHECK_TARGET = "results/steering/solves/min_torque_change/linear/n4/stats.json"
@@ -92,18 +93,8 @@ def jobs_run(project: Path) -> list[tuple[bool, str, tuple[tuple[str, str], ...]
 
 
 def reproducible_outputs(project: Path) -> dict[str, bytes]:
-    """The files a run must give byte for byte wherever it runs: the grid table, the per-node
-    errors, every trajectory, the baseline."""
-    res = project / "results" / "steering"
-    files = [
-        res / "metrics" / "errors.tsv",
-        res / "metrics" / "error_evolution.tsv",
-        res / "marker_fit" / "trajectory.tsv",
-        res / "baseline" / "ik_spline.tsv",
-        *sorted((res / "solves").rglob("trajectory.tsv")),
-    ]
-    assert len(files) == 4 + len(RATES)
-    return {str(p.relative_to(project)): p.read_bytes() for p in files}
+    """The reduced grid's byte-for-byte outputs (one objective and guess at the rates)."""
+    return byte_outputs(project, len(RATES))
 
 
 def timed(project: Path, *args: str) -> tuple[float, str]:

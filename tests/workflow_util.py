@@ -60,6 +60,22 @@ def result_files(project: Path) -> list[Path]:
     return sorted(p for p in base.rglob("*") if p.is_file()) if base.exists() else []
 
 
+def reproducible_outputs(project: Path, n_solves: int) -> dict[str, bytes]:
+    """The files that the same config and data must give byte for byte, wherever they run: the
+    grid table, the per-node errors, the marker fit's and every solve's trajectory (``n_solves``
+    of them, checked) and the baseline (stats.json and timings.tsv hold wall-clock times)."""
+    res = project / "results" / "steering"
+    files = [
+        res / "metrics" / "errors.tsv",
+        res / "metrics" / "error_evolution.tsv",
+        res / "marker_fit" / "trajectory.tsv",
+        res / "baseline" / "ik_spline.tsv",
+        *sorted((res / "solves").rglob("trajectory.tsv")),
+    ]
+    assert len(files) == 4 + n_solves
+    return {str(p.relative_to(project)): p.read_bytes() for p in files}
+
+
 def real_recordings(*paths: Path) -> None:
     """Every one of ``paths`` must exist: where ``CI`` is set a missing one fails the test,
     elsewhere it skips."""
