@@ -11,6 +11,8 @@
 from __future__ import annotations
 
 import ast
+import hashlib
+import json
 import re
 import shutil
 import subprocess
@@ -167,9 +169,20 @@ def test_the_import_cache_gives_the_same_hashes_and_follows_edits(
     after = hashes()
     closure = {p.relative_to(package_copy).as_posix() for p in codehash.script_closure(SCRIPTS / "solve.py")}
     assert "plots/style.py" in closure and after["solve"] != parsed["solve"]
+    # past its size limit the file keeps only the entries this run used
+    codehash.use_import_cache(cache)
+    monkeypatch.setattr(codehash, "_CACHE_MAX", 10)
+    codehash._cache.update({f"stale{i}": [] for i in range(20)})
+    (package_copy / "names.py").write_text(edited.read_text() + "\n# another edit\n")
+    hashes()
+    kept = json.loads(cache.read_text())["imports"]
+    new_text = hashlib.sha256((package_copy / "names.py").read_text().encode()).hexdigest()
+    assert not any(k.startswith("stale") for k in kept) and new_text in kept and set(kept) <= codehash._used
+    codehash.use_import_cache(None)
+    reference = hashes()  # parsed, no cache
     cache.write_text("{not json")
     codehash.use_import_cache(cache)
-    assert hashes() == after
+    assert hashes() == reference
     codehash.use_import_cache(None)
     codehash._imported_modules.cache_clear()
 

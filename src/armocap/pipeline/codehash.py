@@ -27,8 +27,12 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 """The ``armocap`` package directory whose files are hashed."""
 
 _CACHE_VERSION = 1
+_CACHE_MAX = 2000
+"""Entries kept beyond the ones this process used: every edit adds one, so past this many the
+file keeps only the text versions that the current run looked up."""
 _cache_file: Path | None = None
 _cache: dict[str, list[str]] = {}
+_used: set[str] = set()
 
 
 def use_import_cache(path: str | Path | None) -> None:
@@ -37,6 +41,7 @@ def use_import_cache(path: str | Path | None) -> None:
     global _cache_file, _cache
     _cache_file = None if path is None else Path(path)
     _cache = {}
+    _used.clear()
     if _cache_file is None:
         return
     try:
@@ -60,7 +65,8 @@ def _save_cache() -> None:
         _cache_file.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=_cache_file.parent, prefix=_cache_file.name, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
-            json.dump({"version": _CACHE_VERSION, "imports": dict(sorted(_cache.items()))}, f)
+            kept = _cache if len(_cache) <= _CACHE_MAX else {k: _cache[k] for k in _used}
+            json.dump({"version": _CACHE_VERSION, "imports": dict(sorted(kept.items()))}, f)
         os.replace(tmp, _cache_file)
     except OSError:
         pass  # a cache that cannot be written costs time, never a result
@@ -90,6 +96,7 @@ def imported_modules(path: Path) -> set[str]:
 def _imported_modules(path: str, mtime_ns: int, size: int) -> frozenset[str]:
     text = Path(path).read_text()
     key = hashlib.sha256(text.encode()).hexdigest()
+    _used.add(key)
     if key in _cache:
         return frozenset(_cache[key])
     found: set[str] = set()
