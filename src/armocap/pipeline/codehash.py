@@ -15,6 +15,7 @@ parsed again only when its text changes, and the hashes are the same with or wit
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import json
 import os
@@ -61,6 +62,7 @@ def _save_cache() -> None:
     an entry, which is parsed again)."""
     if _cache_file is None:
         return
+    tmp = None
     try:
         _cache_file.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=_cache_file.parent, prefix=_cache_file.name, suffix=".tmp")
@@ -68,8 +70,10 @@ def _save_cache() -> None:
             kept = _cache if len(_cache) <= _CACHE_MAX else {k: _cache[k] for k in _used}
             json.dump({"version": _CACHE_VERSION, "imports": dict(sorted(kept.items()))}, f)
         os.replace(tmp, _cache_file)
-    except OSError:
-        pass  # a cache that cannot be written costs time, never a result
+    except OSError:  # a cache that cannot be written costs time, never a result
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
 
 
 def _module_file(name: str) -> Path | None:
