@@ -53,7 +53,7 @@ from armocap.mechanics.dnsm import Mechanics
 from armocap.model.arm import N_DOF, N_Q
 from armocap.names import GRID_OBJECTIVES
 from armocap.ocp.guess import Guess, included_nodes, initial_guess
-from armocap.ocp.problem import build_problem, weighted_squared_residuals
+from armocap.ocp.problem import Layout, build_problem, weighted_squared_residuals
 from armocap.ocp.solver import OCPSettings, SolverSettings, epsilon_for, fit_weights, run_solve
 from armocap.ocp.steps import TrialData
 
@@ -196,7 +196,7 @@ def fatrop_solve(
     mech, n = data.mech, form.n
     nodes = included_nodes(n, rate)
     w = fit_weights(mech, data.mbar, nodes)
-    layout = build_problem(mech, n, "feasible").layout  # the pipeline's parameter packing
+    layout = Layout(n, moving=False, n_markers=mech.n_markers)  # the pipeline's parameter packing
     hard = form.objective in GRID_OBJECTIVES
     p = layout.pack_p(data.model.q0, data.mbar, w, epsilon if hard else math.inf)
     residual = weighted_squared_residuals(mech, guess.q, data.mbar, w)  # (N+1, m)
@@ -239,6 +239,24 @@ def per_iteration(o: Outcome) -> float:
     return o.own_s / max(o.iterations, 1)
 
 
+def relative_difference(a: Outcome, b: Outcome) -> float:
+    """|f_FATROP - f_IPOPT| / |f_IPOPT|."""
+    return abs(b.objective - a.objective) / max(abs(a.objective), 1e-300)
+
+
+def solve_both(
+    form: StageForm, data: TrialData, objective: str, rate: int, residual: np.ndarray, init: str,
+    settings: OCPSettings, solver: SolverSettings,
+) -> tuple[Outcome, Outcome]:  # fmt: skip
+    """IPOPT (the pipeline's solve) and FATROP from the same guess and epsilon."""
+    guess = initial_guess(
+        data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder
+    )
+    eps = epsilon_for(residual, included_nodes(data.n_steps, rate), settings)
+    a = ipopt_solve(data, objective, guess, rate, eps, settings, solver)
+    return a, fatrop_solve(form, data, guess, rate, eps, settings)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -271,19 +289,8 @@ def main() -> None:
         form = build_stage_form(data.mech, n, objective)
         print(f"  ({objective}: stage form built and expanded in {form.build_s:.1f} s)")
         for rate in range(1, args.rates + 1):
-            guess = initial_guess(
-                data.mech,
-                data.model.q0,
-                data.ik_q,
-                rate,
-                init,
-                u_bound=settings.u_bound,
-                shoulder=data.shoulder,
-            )
-            eps = epsilon_for(residual, included_nodes(n, rate), settings)
-            a = ipopt_solve(data, objective, guess, rate, eps, settings, solver)
-            b = fatrop_solve(form, data, guess, rate, eps, settings)
-            rel = abs(b.objective - a.objective) / max(abs(a.objective), 1e-300)
+            a, b = solve_both(form, data, objective, rate, residual, init, settings, solver)
+            rel = relative_difference(a, b)
             print(
                 f"  {objective:<18s} {rate:2d}  {a.status[:10]:<10s} {a.iterations:3d} it {a.objective:9.4g}  "
                 f"{b.status[:10]:<10s} {b.iterations:3d} it {b.objective:9.4g}  {rel:9.1e}  "
@@ -301,11 +308,7 @@ def main() -> None:
             print(
                 f"  {objective:<18s} {label:<6s} {ok:2d}/{len(outs)} success, {its:4d} it, {med * 1e3:6.1f} ms/it"
             )
-        same = sum(
-            a.status == b.status == "success"
-            and abs(b.objective - a.objective) <= 1e-6 * max(abs(a.objective), 1e-300)
-            for a, b in pairs
-        )
+        same = sum(a.status == b.status == "success" and relative_difference(a, b) <= 1e-6 for a, b in pairs)
         print(f"  {objective:<18s} objectives within 1e-6 relative: {same}/{len(pairs)}")
 
     print("\nscaling: min_torque_change, n = 1, synthetic trials (own time per iteration)")
@@ -314,14 +317,9 @@ def main() -> None:
     while duration <= args.max_duration + 1e-9:
         trial = bo.synthetic_trial(cfg, work, duration, max(1, int(round(duration / 2))))
         res, _ = bo.marker_fit(trial, settings, solver)
-        guess = initial_guess(
-            trial.mech, trial.model.q0, trial.ik_q, 1, init, u_bound=settings.u_bound, shoulder=trial.shoulder
-        )
-        eps = epsilon_for(res, included_nodes(trial.n_steps, 1), settings)
         form = build_stage_form(trial.mech, trial.n_steps, "min_torque_change")
-        a = ipopt_solve(trial, "min_torque_change", guess, 1, eps, settings, solver)
-        b = fatrop_solve(form, trial, guess, 1, eps, settings)
-        rel = abs(b.objective - a.objective) / max(abs(a.objective), 1e-300)
+        a, b = solve_both(form, trial, "min_torque_change", 1, res, init, settings, solver)
+        rel = relative_difference(a, b)
         print(
             f"  N = {trial.n_steps:4d}: IPOPT {a.status[:10]} {a.iterations} it, wall {a.wall_s:.2f} s, own "
             f"{per_iteration(a) * 1e3:.1f} ms/it; FATROP {b.status[:10]} {b.iterations} it, wall {b.wall_s:.2f} s, "
