@@ -1,6 +1,7 @@
 """Lever study: the DMOCC problems in FATROP's stage form, against the pipeline's IPOPT solves.
 
-Run: ``python benchmarks/bench_fatrop.py [--rates 13] [--max-duration 5]``.  Prints the machine,
+Run: ``python benchmarks/bench_fatrop.py [--rates 13] [--max-duration 5] [--state lifted|inverse]
+[--objectives feasible,min_torque,min_torque_change] [--no-expand] [--jit]``.  Prints the machine,
 then per objective and rate (the shipped trial, N = 49, the config's first initial guess) both
 solvers' status, iterations and objective, and the solvers' own time per iteration (wall time
 of the solve minus the NLP function evaluations: the linear algebra, line search and
@@ -24,9 +25,19 @@ but eq. 2 couples three nodes and eq. 5 all of them, so the stage state is lifte
 * costs per stage: h/2 tau_k^T tau_k (min_torque), h/2 ||(tau_k - tau_{k-1}) / h||^2 for
   k >= 1 (min_torque_change), the constant 1 at stage 0 (feasible).
 
-The same problem as the pipeline's (the same solutions), reformulated; the NLP is expanded to
-one SX graph so that CasADi's derivatives are fast enough to run the grid (its build time is
-printed apart).  Fixed shoulder and no task contact only (the shipped trial).
+With ``--state inverse`` the state drops q_{k-1}: it is recovered from (q_k, u_k) by inverting
+F_d (each body's director frame turned back, R_{k-1} = R^T R_k, with the joint axes taken in the
+order F_d takes them, and the centres from the joints), so x_k = (q_k, u_k, tau_{k-1}, sigma_k),
+51 numbers, and a Riccati step over a state 36 % smaller; the path constraint eq. 2 then reads
+q_{k-1} = F_d^-1(u_k, q_k).
+
+The same problem as the pipeline's (the same solutions), reformulated; by default the NLP is
+expanded to one SX graph so that CasADi's derivatives are fast enough to run the grid (its build
+time is printed apart); ``--no-expand`` keeps the MX graph of mapped stage Functions and
+``--jit`` compiles the NLP's Functions with gcc -O1 when the solver is built.  IPOPT's own time is
+its call (``solve_s``) minus its function evaluations, as FATROP's.  Run it as a pipeline job
+runs (Snakemake sets ``OMP_NUM_THREADS=1`` and ``OPENBLAS_NUM_THREADS=1`` for a job of one
+thread).  Fixed shoulder and no task contact only (the shipped trial).
 """
 
 from __future__ import annotations
@@ -49,16 +60,50 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_ocp as bo
-from armocap.mechanics.dnsm import Mechanics
-from armocap.model.arm import N_DOF, N_Q
+from armocap.mechanics.dnsm import Mechanics, _cayley_sx, _frame, _Geometry, _pack, _phi
+from armocap.model.arm import N_DOF, N_Q, ArmModel
 from armocap.names import GRID_OBJECTIVES
 from armocap.ocp.guess import Guess, included_nodes, initial_guess
 from armocap.ocp.problem import Layout, build_problem, weighted_squared_residuals
 from armocap.ocp.solver import OCPSettings, SolverSettings, epsilon_for, fit_weights, run_solve
 from armocap.ocp.steps import TrialData
 
-NX = 2 * N_Q + N_DOF + 1  # x_k = (q_k, q_{k-1}, tau_{k-1}, sigma_k), k >= 1
+NX = {  # the stage state x_k, k >= 1
+    "lifted": 2 * N_Q + N_DOF + 1,  # (q_k, q_{k-1}, tau_{k-1}, sigma_k)
+    "inverse": N_Q + 2 * N_DOF + 1,  # (q_k, u_k, tau_{k-1}, sigma_k)
+}
 NU = 2 * N_DOF  # u_k = (u_{k+1}, tau_k)
+JIT = False  # --jit: the NLP's Functions and derivatives compiled to C when the solver is built
+EXPAND = True  # --no-expand: the MX graph of mapped stage Functions, differentiated by CasADi as it is
+
+
+def inverse_reparametrise(model: ArmModel) -> ca.Function:
+    """q_prev = F_d^-1(u, q) for the fixed shoulder: the q_prev with F_d(u, q_prev) = q.
+
+    F_d turns the upper arm by R_1 = cay(u[0:3]), the forearm by R_2 = R_1 A B with A = cay(u[3] a),
+    B = cay(u[4] b) about the elbow axes a = D_1,prev n_a, b = D_2,prev n_b, and the hand by
+    R_3 = R_2 C E likewise about the wrist axes.  Backwards: a = R_1^T D_1 n_a; since B b = b,
+    b = A^T R_1^T D_2 n_b; then D_2,prev = R_2^T D_2, and the same for the wrist; the centres
+    follow from the shoulder point and the joints' constraints, as in F_d.
+    """
+    geo = _Geometry.of(model)
+    u, q = ca.SX.sym("u", N_DOF), ca.SX.sym("q", N_Q)
+    d1, d2, d3 = (_frame(q, b) for b in range(3))
+    r1 = _cayley_sx(u[0:3])
+    a = ca.mtimes(r1.T, ca.mtimes(d1, geo.na_e))
+    ra = _cayley_sx(u[3] * a)
+    b = ca.mtimes([ra.T, r1.T, d2, geo.nb_e])
+    r2 = ca.mtimes([r1, ra, _cayley_sx(u[4] * b)])
+    p1, p2 = ca.mtimes(r1.T, d1), ca.mtimes(r2.T, d2)
+    c = ca.mtimes(p2, geo.na_w)
+    rc = _cayley_sx(u[5] * c)
+    e = ca.mtimes([rc.T, r2.T, d3, geo.nb_w])
+    r3 = ca.mtimes([r2, rc, _cayley_sx(u[6] * e)])
+    p3 = ca.mtimes(r3.T, d3)
+    phi1 = geo.x_s + ca.mtimes(r1.T, _phi(q, 0) - geo.x_s)
+    phi2 = phi1 + ca.mtimes(p1, geo.e_1) - ca.mtimes(p2, geo.e_2)
+    phi3 = phi2 + ca.mtimes(p2, geo.w_2) - ca.mtimes(p3, geo.w_3)
+    return ca.Function("inverse_reparametrise", [u, q], [_pack([phi1, phi2, phi3], [p1, p2, p3])])
 
 
 @dataclass
@@ -72,6 +117,7 @@ class StageForm:
     ng: list[int]
     solver: ca.Function
     build_s: float
+    state: str = "lifted"
 
     def offsets(self) -> list[tuple[int, int]]:
         """(offset of x_k, offset of u_k) in the decision vector, k = 0..N."""
@@ -88,7 +134,8 @@ class StageForm:
             if k == 0:
                 parts.append(guess.q[0])
             else:
-                parts.append(np.concatenate([guess.q[k], guess.q[k - 1], guess.tau[k - 1], [sigma[k - 1]]]))
+                second = guess.q[k - 1] if self.state == "lifted" else guess.u[k - 1]
+                parts.append(np.concatenate([guess.q[k], second, guess.tau[k - 1], [sigma[k - 1]]]))
             if k < self.n:
                 parts.append(np.concatenate([guess.u[k], guess.tau[k]]))
         return np.concatenate(parts)
@@ -111,14 +158,20 @@ class StageForm:
         return lbg, ubg
 
 
-def build_stage_form(mech: Mechanics, n: int, objective: str) -> StageForm:
-    """The NLP of ``objective`` in FATROP's stage form (module docstring), and its solver."""
+def build_stage_form(
+    mech: Mechanics, n: int, objective: str, state: str = "lifted", model: ArmModel | None = None
+) -> StageForm:
+    """The NLP of ``objective`` in FATROP's stage form (module docstring), and its solver.
+
+    ``state``: "lifted" carries q_{k-1} in the state, "inverse" u_k (needs ``model`` for F_d^-1).
+    """
     if mech.moving:
         sys.exit("bench_fatrop: the stage form is written for a fixed shoulder (the shipped trial)")
     t0 = time.perf_counter()
     h, m = mech.h, mech.n_markers
     hard = objective in GRID_OBJECTIVES
-    q, qp = ca.SX.sym("q", N_Q), ca.SX.sym("qp", N_Q)
+    q = ca.SX.sym("q", N_Q)
+    second = ca.SX.sym("qp", N_Q) if state == "lifted" else ca.SX.sym("up", N_DOF)
     u, tp, t = ca.SX.sym("u", N_DOF), ca.SX.sym("tp", N_DOF), ca.SX.sym("t", N_DOF)
     sig, q0 = ca.SX.sym("sig"), ca.SX.sym("q0", N_Q)
     mb, w, inv_eps = ca.SX.sym("mb", 3 * m), ca.SX.sym("w", m), ca.SX.sym("inv_eps")
@@ -126,11 +179,16 @@ def build_stage_form(mech: Mechanics, n: int, objective: str) -> StageForm:
     s_k = sum(w[j] * ca.sumsqr(d[3 * j : 3 * j + 3]) for j in range(m))
     s_pt = ca.DM(np.asarray(mech.shoulder_point, dtype=float))
     q_next = mech.reparametrise(u, q, s_pt, s_pt)
-    x_k, u_k = ca.vertcat(q, qp, tp, sig), ca.vertcat(u, t)
-    dyn0 = ca.Function("dyn0", [q, u_k, mb, w], [ca.vertcat(q_next, q, t, s_k)])
+    x_k, u_k = ca.vertcat(q, second, tp, sig), ca.vertcat(u, t)
+    if state == "lifted":
+        qp, carried = second, q
+    else:
+        assert model is not None, "the inverse state needs the model"
+        qp, carried = inverse_reparametrise(model)(second, q), u
+    dyn0 = ca.Function("dyn0", [q, u_k, mb, w], [ca.vertcat(q_next, carried, t, s_k)])
     start = mech.start_residual(q, q_next, t, ca.DM.zeros(N_Q)) / h
     path0 = ca.Function("path0", [q, u_k, q0], [ca.vertcat(q - q0, start)])
-    dyn = ca.Function("dyn", [x_k, u_k, mb, w], [ca.vertcat(q_next, q, t, sig + s_k)])
+    dyn = ca.Function("dyn", [x_k, u_k, mb, w], [ca.vertcat(q_next, carried, t, sig + s_k)])
     path = ca.Function("path", [x_k, u_k], [mech.del_residual(qp, q, q_next, tp, t) / h])
     if objective == "min_torque_change":
         cost0, cost = ca.SX(0.0), 0.5 * h * ca.sumsqr((t - tp) / h)
@@ -144,7 +202,7 @@ def build_stage_form(mech: Mechanics, n: int, objective: str) -> StageForm:
     cost_f = ca.Function("cost", [x_k, u_k], [cost])
     eq5 = ca.Function("eq5", [x_k, mb, w, inv_eps], [(sig + s_k) * inv_eps - 1.0])
 
-    nx = [N_Q] + [NX] * n
+    nx = [N_Q] + [NX[state]] * n
     nu = [NU] * n + [0]
     ng = [N_Q + N_DOF] + [N_DOF] * (n - 1) + [1 if hard else 0]
     v = ca.MX.sym("v", sum(nx) + sum(nu))
@@ -173,12 +231,14 @@ def build_stage_form(mech: Mechanics, n: int, objective: str) -> StageForm:
         "nx": nx,
         "nu": nu,
         "ng": ng,
-        "expand": True,
+        "expand": EXPAND,
         "print_time": False,
         "fatrop": {"print_level": 0, "tol": 1e-8},
     }
+    if JIT:
+        opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O1"], "verbose": False})
     solver = ca.nlpsol("fatrop_dmocc", "fatrop", {"x": v, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
-    return StageForm(n, objective, nx, nu, ng, solver, time.perf_counter() - t0)
+    return StageForm(n, objective, nx, nu, ng, solver, time.perf_counter() - t0, state)
 
 
 @dataclass
@@ -225,14 +285,13 @@ def ipopt_solve(
 ) -> Outcome:  # fmt: skip
     problem = build_problem(data.mech, data.n_steps, objective, stages=data.stages)
     with bo.capture_nlpsol() as made:
-        t0 = time.perf_counter()
         r = run_solve(
             data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=rate, init="linear", guess=guess,
             epsilon=epsilon, settings=settings, solver=solver,
         )  # fmt: skip
-        wall = time.perf_counter() - t0
-    own = float(made[-1].stats().get("t_wall_total", wall)) - bo.eval_seconds(made[-1])
-    return Outcome(r.status, r.iterations, r.objective, wall, own)
+    # the solver's call alone (run_solve's solve_s): not the NLP's construction nor the re-checks
+    own = r.solve_s - bo.eval_seconds(made[-1])
+    return Outcome(r.status, r.iterations, r.objective, r.solve_s, own)
 
 
 def per_iteration(o: Outcome) -> float:
@@ -268,7 +327,32 @@ def main() -> None:
         default=5.0,
         help="longest synthetic trial of the scaling (s; 10: N = 999)",
     )
+    parser.add_argument(
+        "--state",
+        choices=tuple(NX),
+        default="lifted",
+        help="the stage state: lifted (q_k, q_k-1, tau_k-1, sigma_k; 80) or inverse (q_k, u_k, tau_k-1, sigma_k; 51)",
+    )
+    parser.add_argument(
+        "--objectives",
+        default=",".join(GRID_OBJECTIVES),
+        help="comma-separated subset of the grid's objectives",
+    )
+    parser.add_argument(
+        "--no-expand",
+        action="store_true",
+        help="keep the MX graph of mapped stage Functions (no SX expansion)",
+    )
+    parser.add_argument(
+        "--jit", action="store_true", help="compile the NLP's Functions (gcc -O1) at build time"
+    )
     args = parser.parse_args()
+    global EXPAND, JIT
+    EXPAND, JIT = not args.no_expand, args.jit
+    objectives = [o for o in args.objectives.split(",") if o]
+    unknown = sorted(set(objectives) - set(GRID_OBJECTIVES))
+    if unknown:
+        parser.error(f"--objectives: {unknown} not in the grid {list(GRID_OBJECTIVES)}")
     print(f"platform: {platform.platform()}; cpu count {os.cpu_count()}; CasADi {ca.__version__}")
     print(f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')}; load average {bo.load()}")
     cfg = bo.load_config()
@@ -280,21 +364,29 @@ def main() -> None:
     residual, _ = bo.marker_fit(data, settings, solver)
     n = data.n_steps
 
-    print(f"\ngrid: the shipped trial, N = {n}, guess {init!r}, rates 1..{args.rates}")
+    print(f"\ngrid: the shipped trial, N = {n}, guess {init!r}, rates 1..{args.rates}, stage state {args.state} "
+          f"({NX[args.state]} numbers)")  # fmt: skip
+    if args.state == "inverse":
+        check = initial_guess(data.mech, data.model.q0, data.ik_q, 1, init, u_bound=settings.u_bound)
+        back = inverse_reparametrise(data.model).map(n)(check.u.T, check.q[1:].T)
+        print(
+            f"  F_d^-1 on the guess: max |q_k - F_d^-1(u_k+1, q_k+1)| = {np.abs(np.asarray(back).T - check.q[:-1]).max():.1e}"
+        )
     print(
         f"  {'objective':<18s} {'n':>2s}  {'IPOPT':<24s} {'FATROP':<24s} {'rel. diff':>9s}  own s/it IPOPT, FATROP"
     )
     summary: dict[str, list[tuple[Outcome, Outcome]]] = {}
-    for objective in GRID_OBJECTIVES:
-        form = build_stage_form(data.mech, n, objective)
-        print(f"  ({objective}: stage form built and expanded in {form.build_s:.1f} s)")
+    for objective in objectives:
+        form = build_stage_form(data.mech, n, objective, args.state, data.model)
+        how = ("expanded" if EXPAND else "as MX") + (", compiled" if JIT else "")
+        print(f"  ({objective}: stage form built ({how}) in {form.build_s:.1f} s)")
         for rate in range(1, args.rates + 1):
             a, b = solve_both(form, data, objective, rate, residual, init, settings, solver)
             rel = relative_difference(a, b)
             print(
                 f"  {objective:<18s} {rate:2d}  {a.status[:10]:<10s} {a.iterations:3d} it {a.objective:9.4g}  "
                 f"{b.status[:10]:<10s} {b.iterations:3d} it {b.objective:9.4g}  {rel:9.1e}  "
-                f"{per_iteration(a) * 1e3:6.1f} ms, {per_iteration(b) * 1e3:6.1f} ms",
+                f"{per_iteration(a) * 1e3:6.1f} ms, {per_iteration(b) * 1e3:6.1f} ms; wall {a.wall_s:.3f} s, {b.wall_s:.3f} s",
                 flush=True,
             )
             summary.setdefault(objective, []).append((a, b))
@@ -305,19 +397,23 @@ def main() -> None:
             ok = sum(o.status == "success" for o in outs)
             its = sum(o.iterations for o in outs)
             med = statistics.median(per_iteration(o) for o in outs)
+            wall = statistics.median(o.wall_s for o in outs)
             print(
-                f"  {objective:<18s} {label:<6s} {ok:2d}/{len(outs)} success, {its:4d} it, {med * 1e3:6.1f} ms/it"
+                f"  {objective:<18s} {label:<6s} {ok:2d}/{len(outs)} success, {its:4d} it, {med * 1e3:6.1f} ms/it, "
+                f"median wall {wall:.3f} s"
             )
         same = sum(a.status == b.status == "success" and relative_difference(a, b) <= 1e-6 for a, b in pairs)
         print(f"  {objective:<18s} objectives within 1e-6 relative: {same}/{len(pairs)}")
 
     print("\nscaling: min_torque_change, n = 1, synthetic trials (own time per iteration)")
+    if "min_torque_change" not in summary:
+        return
     points = [(n, summary["min_torque_change"][0])]
     duration = 2.0
     while duration <= args.max_duration + 1e-9:
         trial = bo.synthetic_trial(cfg, work, duration, max(1, int(round(duration / 2))))
         res, _ = bo.marker_fit(trial, settings, solver)
-        form = build_stage_form(trial.mech, trial.n_steps, "min_torque_change")
+        form = build_stage_form(trial.mech, trial.n_steps, "min_torque_change", args.state, trial.model)
         a, b = solve_both(form, trial, "min_torque_change", 1, res, init, settings, solver)
         rel = relative_difference(a, b)
         print(
