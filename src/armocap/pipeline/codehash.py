@@ -34,14 +34,16 @@ file keeps only the text versions that the current run looked up."""
 _cache_file: Path | None = None
 _cache: dict[str, list[str]] = {}
 _used: set[str] = set()
+_unsaved = False  # parsed import sets not yet written to the cache file
 
 
 def use_import_cache(path: str | Path | None) -> None:
     """Keep the parsed import sets in ``path`` (a JSON file, created with its directory when
     first written; None: no file).  An unreadable or foreign file is ignored and rewritten."""
-    global _cache_file, _cache
+    global _cache_file, _cache, _unsaved
     _cache_file = None if path is None else Path(path)
     _cache = {}
+    _unsaved = False
     _used.clear()
     if _cache_file is None:
         return
@@ -113,8 +115,9 @@ def _imported_modules(path: str, mtime_ns: int, size: int) -> frozenset[str]:
     parents = {".".join(m.split(".")[:i]) for m in found for i in range(1, m.count(".") + 1)}
     modules = frozenset(found | parents)
     if _cache_file is not None:
+        global _unsaved
         _cache[key] = sorted(modules)
-        _save_cache()
+        _unsaved = True  # written once per closure (script_closure), not once per parse
     return modules
 
 
@@ -150,7 +153,12 @@ def module_closure(modules: Iterable[str]) -> list[Path]:
 
 def script_closure(script: str | Path) -> list[Path]:
     """The library files that running ``script`` (a workflow script) imports, transitively."""
-    return module_closure(sorted(imported_modules(Path(script))))
+    global _unsaved
+    files = module_closure(sorted(imported_modules(Path(script))))
+    if _unsaved:
+        _save_cache()
+        _unsaved = False
+    return files
 
 
 @cache
