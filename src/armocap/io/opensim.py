@@ -54,10 +54,12 @@ Coordinate names
 :data:`OPENSIM_COORDINATES` renames armocap's elbow and wrist angles to the coordinate names of
 OpenSim's upper-extremity models: ``elbow_flexion``, ``pro_sup``, ``flexion``, ``deviation`` are
 the coordinates of opensim-models' ``Models/WristModel/wrist.osim`` (commit
-84b487c4e3245359a64381e01f01b9cf4772d457), names shared by MoBL-ARMS.  The shoulder's three
-angles keep armocap's names: they are X-Z'-Y'' Cardan angles of the upper arm, not MoBL-ARMS'
-``elv_angle``/``shoulder_elv``/``shoulder_rot`` (a Y-X-Y sequence with its own axes), and a
-renamed column would be read as the wrong angle.  Pass ``names`` to export any other names.
+84b487c4e3245359a64381e01f01b9cf4772d457); MoBL-ARMS (distributed on SimTK, not part of
+opensim-models, and not checked here) uses the same names for the elbow and wrist.  The
+shoulder's three angles keep armocap's names: they are X-Z'-Y'' Cardan angles of the upper arm,
+not the ``elv_angle``/``shoulder_elv``/``shoulder_rot`` of MoBL-ARMS (plane of elevation,
+elevation, axial rotation: a Y-X-Y sequence about its own axes), so a renamed column would be
+read as the wrong angle.  Pass ``names`` to export any other names.
 """
 
 from __future__ import annotations
@@ -83,7 +85,7 @@ OPENSIM_COORDINATES: Mapping[str, str] = {
     "wr_flex": "flexion",
     "wr_dev": "deviation",
 }
-"""armocap angle name -> OpenSim coordinate name (wrist.osim / MoBL-ARMS); see the module notes."""
+"""armocap angle name -> OpenSim coordinate name (opensim-models' wrist.osim); see the module notes."""
 
 OPENSIM_MOMENTS: Mapping[str, str] = {
     "tau3": "elbow_flexion_moment",
