@@ -194,7 +194,7 @@ def test_trc_reads_back_with_armocaps_reader_and_with_pandas(tmp_path):
 def test_trc_units(tmp_path, units):
     path = tmp_path / "m.trc"
     t, markers = _markers(10)
-    write_trc(path, t, markers, units=units, rate=RATE)
+    write_trc(path, t, markers, units=units, rate=np.float32(RATE))
     recording = read_recording(path)
     assert recording.source_units == units
     np.testing.assert_allclose(
@@ -276,6 +276,7 @@ def test_refusals_name_the_field_and_leave_no_file(tmp_path):
     partial["el_in"][2, 0] = np.nan
     _refused(tmp_path, lambda p: write_trc(p, t, markers, rate=RATE, units="in"), "units", "units")
     _refused(tmp_path, lambda p: write_trc(p, t, markers, rate=0.0), "rate", "positive")
+    _refused(tmp_path, lambda p: write_trc(p, t, markers, rate="fast"), "rate", "positive")
     _refused(tmp_path, lambda p: write_trc(p, t, markers, rate=100.0), "rate", "1/rate")
     _refused(tmp_path, lambda p: write_trc(p, t, partial, rate=RATE), "el_in", "only some")
     _refused(tmp_path, lambda p: write_trc(p, t, {"a": np.zeros((9, 3))}, rate=RATE), "a", "shape")

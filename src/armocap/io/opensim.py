@@ -372,7 +372,11 @@ def write_trc(
         raise DataError(
             f"units must be one of {', '.join(LENGTH_UNITS)}, got {units!r}", file=path, field="units"
         )
-    if not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate <= 0:
+    try:
+        rate = float(rate)
+    except (TypeError, ValueError):
+        rate = math.nan
+    if not math.isfinite(rate) or rate <= 0:
         raise DataError(f"rate must be a positive number of Hz, got {rate!r}", file=path, field="rate")
     times = _check_time(t, path)
     if times.size > 1:
@@ -410,7 +414,7 @@ def write_trc(
             )
         blocks.append(xyz / LENGTH_UNITS[units])
     values = np.concatenate(blocks, axis=1)
-    rate_text = _shortest(float(rate))
+    rate_text = _shortest(rate)
     n = times.size
     lines = [
         f"PathFileType\t4\t(X/Y/Z)\t{path.name}\n",
