@@ -149,11 +149,41 @@ properties:
           type: string
           enum: [optitrack_csv, c3d, trc, vicon_csv]
         window:
-          description: analysed time window [start, end] in s from the first sample, both ends included
-          type: array
-          items: {type: number, minimum: 0}
-          minItems: 2
-          maxItems: 2
+          description: >
+            analysed time window [start, end] in s from the first sample, both ends included; or
+            auto (docs/method.md#movement-onset): the movement's onset to its offset, where a
+            marker's speed crosses a fraction of its peak ({auto: {marker, threshold, smooth,
+            span}} sets them), written to cleaning.json
+          oneOf:
+            - type: array
+              items: {type: number, minimum: 0}
+              minItems: 2
+              maxItems: 2
+            - const: auto
+            - type: object
+              additionalProperties: false
+              required: [auto]
+              properties:
+                auto:
+                  type: object
+                  additionalProperties: false
+                  properties:
+                    marker:
+                      description: a label of the recording (default the trial's hand marker)
+                      type: string
+                      minLength: 1
+                    threshold:
+                      description: fraction of the peak speed (UE ADL database 3 %)
+                      type: number
+                      exclusiveMinimum: 0
+                      exclusiveMaximum: 1
+                    smooth:
+                      description: Hz, low-pass cut-off of the positions before differencing; null none
+                      type: [number, "null"]
+                      exclusiveMinimum: 0
+                    span:
+                      description: whole (first to last frame above) or peak (the peak's sub-movement)
+                      enum: [whole, peak]
         markers:
           description: >
             the model markers, in order: name -> the motion file's label (short form; the paper's
@@ -468,6 +498,112 @@ properties:
           description: the lab's up axis (gravity points the other way)
           type: string
           enum: ["+x", "-x", "+y", "-y", "+z", "-z"]
+        forward:
+          description: >
+            the lab's forward axis (the subject faces it; docs/method.md#joint-angles), for the
+            joint angles' thorax when the trial names no trunk markers; null: the horizontal lab
+            axis nearest the mean direction from the shoulder to the wrist, written to angles.json
+          type: [string, "null"]
+          enum: ["+x", "-x", "+y", "-y", "+z", "-z", null]
+        side:
+          description: >
+            the recorded arm; a left arm's joint angles and torques are mirrored to the right
+            arm's conventions (Wu et al. 2005; docs/method.md#joint-angles)
+          type: string
+          enum: [right, left]
+        thorax:
+          description: >
+            trunk markers for the joint angles' thorax (docs/method.md#joint-angles): ISB's
+            landmarks {IJ, C7, PX, T8} (each a label), or a lab's acromion markers {right, left}
+            (a label or a list whose centroid is used) with an optional sternum label; absent:
+            the lab's frame from vertical and forward
+          oneOf:
+            - type: object
+              additionalProperties: false
+              required: [IJ, C7, PX, T8]
+              properties:
+                IJ: {type: string, minLength: 1}
+                C7: {type: string, minLength: 1}
+                PX: {type: string, minLength: 1}
+                T8: {type: string, minLength: 1}
+            - type: object
+              additionalProperties: false
+              required: [right, left]
+              properties:
+                right:
+                  oneOf:
+                    - {type: string, minLength: 1}
+                    - {type: array, minItems: 1, items: {type: string, minLength: 1}}
+                left:
+                  oneOf:
+                    - {type: string, minLength: 1}
+                    - {type: array, minItems: 1, items: {type: string, minLength: 1}}
+                sternum: {type: string, minLength: 1}
+        reference:
+          description: >
+            the lab's own joint angles to compare with (docs/method.md#the-labs-own-angles): a
+            csv/tsv file with one header row, the columns mapped to armocap's angle names, and
+            how its rows lie on the recording's clock
+          type: object
+          additionalProperties: false
+          required: [file, columns, time]
+          properties:
+            file: {type: string, minLength: 1}
+            format: {enum: [csv, tsv]}
+            columns:
+              description: armocap angle name -> the file's column
+              type: object
+              minProperties: 1
+              propertyNames:
+                enum: [shoulder_plane_of_elevation, shoulder_elevation, shoulder_axial_rotation,
+                  shoulder_flexion, shoulder_abduction, shoulder_rotation, elbow_flexion,
+                  forearm_pronation, wrist_flexion, wrist_deviation]
+              additionalProperties: {type: string, minLength: 1}
+            time:
+              description: >
+                a time column's name (s); {offset: s} with rate; {onset: label, threshold}, row 0
+                at the label's movement onset; or {match: column, marker: label}, the file's speed
+                column aligned with the label's speed by the lag of best correlation
+              oneOf:
+                - {type: string, minLength: 1}
+                - type: object
+                  additionalProperties: false
+                  required: [offset]
+                  properties:
+                    offset: {type: number}
+                - type: object
+                  additionalProperties: false
+                  required: [onset]
+                  properties:
+                    onset: {type: string, minLength: 1}
+                    threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+                - type: object
+                  additionalProperties: false
+                  required: [match, marker]
+                  properties:
+                    match: {type: string, minLength: 1}
+                    marker: {type: string, minLength: 1}
+            rate:
+              description: Hz, the file's rate (default the recording's)
+              type: number
+              exclusiveMinimum: 0
+        export:
+          description: >
+            files to write per result (docs/pipeline.md#exports): OpenSim's .mot (angles) and
+            .sto (torques), a .trc of the model's markers, a .csv of the angle table; for the
+            sources listed (ik, marker_fit, <objective>/<init>/n<k>), all of them when absent
+          type: object
+          additionalProperties: false
+          properties:
+            formats:
+              type: array
+              uniqueItems: true
+              items: {type: string, enum: [mot, sto, trc, csv]}
+              default: []
+            sources:
+              type: array
+              uniqueItems: true
+              items: {type: string, minLength: 1}
         subject:
           type: object
           additionalProperties: false

@@ -73,10 +73,10 @@ def _angles(n: int = N) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         "sh_1": 0.3 * np.sin(t),
         "sh_2": -0.2 + 0.1 * t,
         "sh_3": np.cos(3 * t),
-        "el_flex": 1.2 * t,
-        "el_pro": -0.5 * t**2,
-        "wr_flex": 0.1 * np.sin(5 * t),
-        "wr_dev": -0.05 * np.ones(n),
+        "elbow_flexion": 1.2 * t,
+        "forearm_pronation": -0.5 * t**2,
+        "wrist_flexion": 0.1 * np.sin(5 * t),
+        "wrist_deviation": -0.05 * np.ones(n),
     }
 
 
@@ -139,7 +139,12 @@ def test_default_names_are_opensims_coordinates_and_moments(tmp_path):
     write_mot(tmp_path / "q.mot", t, angles)
     labels = (tmp_path / "q.mot").read_text().splitlines()[_endheader(tmp_path / "q.mot") + 1].split("\t")
     assert labels == ["time", "sh_1", "sh_2", "sh_3", "elbow_flexion", "pro_sup", "flexion", "deviation"]
-    torques = {f"tau{i}": np.full(t.size, float(i)) for i in range(7)}
+    torques = {
+        name: np.full(t.size, float(i))
+        for i, name in enumerate(
+            ["tau0", "tau1", "tau2", "elbow_flexion", "forearm_pronation", "wrist_flexion", "wrist_deviation"]
+        )
+    }
     write_sto(tmp_path / "tau.sto", t, torques)
     labels = (tmp_path / "tau.sto").read_text().splitlines()[6].split("\t")
     assert labels[4:] == ["elbow_flexion_moment", "pro_sup_moment", "flexion_moment", "deviation_moment"]
@@ -254,13 +259,13 @@ def _refused(tmp_path, call, field: str, words: str) -> None:
 
 def test_refusals_name_the_field_and_leave_no_file(tmp_path):
     t, angles = _angles(10)
-    short = {**angles, "el_flex": angles["el_flex"][:-1]}
+    short = {**angles, "elbow_flexion": angles["elbow_flexion"][:-1]}
     backwards = t.copy()
     backwards[4] = backwards[3]
-    holed = {**angles, "wr_dev": np.where(t > 0.02, np.nan, 0.0)}
-    _refused(tmp_path, lambda p: write_mot(p, t, short), "el_flex", "shape")
+    holed = {**angles, "wrist_deviation": np.where(t > 0.02, np.nan, 0.0)}
+    _refused(tmp_path, lambda p: write_mot(p, t, short), "elbow_flexion", "shape")
     _refused(tmp_path, lambda p: write_mot(p, backwards, angles), "time", "increase strictly")
-    _refused(tmp_path, lambda p: write_mot(p, t, holed), "wr_dev", "no missing values")
+    _refused(tmp_path, lambda p: write_mot(p, t, holed), "wrist_deviation", "no missing values")
     _refused(tmp_path, lambda p: write_sto(p, t, {"tau0": np.r_[np.ones(9), np.nan]}), "tau0", "row 9")
     _refused(
         tmp_path, lambda p: write_mot(p, t, angles, names={"elbow": "elbow_flexion"}), "elbow", "not among"

@@ -181,7 +181,7 @@ def validate_config(
         raise _describe(errors[0], schema, file)
     for name, trial in config["trials"].items():
         w = trial["window"]
-        if not w[0] < w[1]:
+        if isinstance(w, list) and not w[0] < w[1]:  # auto: found in the data (docs/method.md#movement-onset)
             raise ConfigError(
                 f"the window must run forward, got start {w[0]} s >= end {w[1]} s",
                 trial=name,
@@ -829,6 +829,13 @@ class TrialConfig:
             return path if path.is_absolute() else root / path
 
         try:
+            if not isinstance(d["window"], list | tuple):
+                raise ConfigError(
+                    "window auto is found in the recording before the trial is read "
+                    "(armocap.pipeline.windows.resolved_entry)",
+                    trial=name,
+                    field="window",
+                )
             specs = {m: MarkerSpec.of(m, e) for m, e in d["markers"].items()}
             static = d.get("static")
             return cls(

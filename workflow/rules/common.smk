@@ -304,6 +304,14 @@ def final_targets():
             *grid_targets(t),
             f"results/{t}/metrics/errors.tsv",
             f"results/{t}/findings.tsv",
+            f"results/{t}/angles.tsv",
+            f"results/{t}/figures/angles.png",
+            *([f"results/{t}/export"] if export_formats(t) else []),
+            *(
+                [f"results/{t}/reference/comparison.tsv", f"results/{t}/figures/reference.png"]
+                if config["trials"][t].get("reference")
+                else []
+            ),
             *([f"results/{t}/figures/animation.html"] if ANIMATION_KEY in grid_keys() else []),
             *(f"results/{t}/figures/{name}.png" for name in CAPTIONS if name not in TRUTH_FIGURES),
         ]
@@ -483,3 +491,38 @@ def ablation_variants(trial):
 def report_inputs():
     """Everything the report shows: all final targets."""
     return final_targets()
+
+
+def export_formats(trial):
+    """The trial's export formats (trials.<trial>.export.formats; none: no export)."""
+    return list((config["trials"][trial].get("export") or {}).get("formats") or [])
+
+
+def result_sources(trial):
+    """Every result of the trial that angles.tsv holds, with the table it comes from."""
+    sources = {
+        "ik": f"results/{trial}/ik.tsv",
+        "marker_fit": f"results/{trial}/marker_fit/trajectory.tsv",
+    }
+    sources.update({f"baseline/n{n}": f"results/{trial}/baseline/ik_spline.tsv" for n in GRID["rates"]})
+    sources.update(
+        {f"{o}/{i}/n{n}": f"{solve_dir(trial, o, i, n)}/trajectory.tsv" for o, i, n in grid_keys()}
+    )
+    return sources
+
+
+def export_sources(trial):
+    """The results the trial exports (trials.<trial>.export.sources; absent: IK, the marker fit and
+    every solve of the grid), refused when one is not a result of the trial."""
+    known = result_sources(trial)
+    chosen = (config["trials"][trial].get("export") or {}).get("sources")
+    if chosen is None:
+        return [s for s in known if not s.startswith("baseline/")]
+    unknown = [s for s in chosen if s not in known]
+    if unknown:
+        raise WorkflowError(
+            f"invalid configuration: trial '{trial}': field trials.{trial}.export.sources: {unknown} are not "
+            f"results of this trial; results are ik, marker_fit, baseline/n<k> and <objective>/<init>/n<k> "
+            f"of the grid (e.g. {next(reversed(known))})"
+        )
+    return list(chosen)

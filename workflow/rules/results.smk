@@ -278,3 +278,139 @@ rule benchmark:
         code=script_code("benchmark"),
     script:
         "../scripts/benchmark.py"
+
+
+rule angles:
+    """ISB joint angles (deg), rates (deg/s) and torques (N m) of the IK, the marker fit, the
+    baseline and every solve of the trial's grid: one tidy table per trial and one per solve."""
+    input:
+        model="results/{trial}/model.json",
+        ik="results/{trial}/ik.tsv",
+        marker_fit="results/{trial}/marker_fit/trajectory.tsv",
+        baseline="results/{trial}/baseline/ik_spline.tsv",
+        trajectories=[f"{solve_dir('{trial}', *k)}/trajectory.tsv" for k in grid_keys()],
+    output:
+        table=report(
+            "results/{trial}/angles.tsv",
+            caption="../../report/angles.rst",
+            category="{trial}",
+            subcategory="7 Joint angles",
+            labels={"trial": "{trial}", "item": "angles.tsv (ISB joint angles and torques)"},
+        ),
+        record="results/{trial}/angles.json",
+        solves=[f"{solve_dir('{trial}', *k)}/angles.tsv" for k in grid_keys()],
+    log:
+        "results/{trial}/logs/angles.log",
+    benchmark:
+        "results/{trial}/benchmarks/angles.tsv"
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        trial="{trial}",
+        trial_config=lambda w: config["trials"][w.trial],
+        solves=grid_keys(),
+        code=script_code("angles"),
+    script:
+        "../scripts/angles.py"
+
+
+rule angles_figure:
+    """The trial's joint angles and torques over time: IK, the marker fit and min. torque change."""
+    input:
+        table="results/{trial}/angles.tsv",
+        record="results/{trial}/angles.json",
+    output:
+        png=report(
+            "results/{trial}/figures/angles.png",
+            caption="../../report/angles_figure.rst",
+            category="{trial}",
+            subcategory="7 Joint angles",
+            labels={"trial": "{trial}", "item": "joint angles and torques"},
+        ),
+    log:
+        "results/{trial}/logs/angles_figure.log",
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        trial="{trial}",
+        preferred=[
+            f"min_torque_change/linear/n{n}"
+            for n in sorted({min(GRID["rates"]), figure_rates(GRID["rates"])[1]})
+        ],
+        code=script_code("angles_figure"),
+    script:
+        "../scripts/angles_figure.py"
+
+
+rule export:
+    """OpenSim .mot (angles) and .sto (torques), a .trc of the model's markers and .csv angle
+    tables of the trial's chosen results (trials.<trial>.export)."""
+    input:
+        model="results/{trial}/model.json",
+        angles="results/{trial}/angles.tsv",
+        trajectories=lambda w: [result_sources(w.trial)[s] for s in export_sources(w.trial)],
+    output:
+        dir=directory("results/{trial}/export"),
+    log:
+        "results/{trial}/logs/export.log",
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        trial="{trial}",
+        sources=lambda w: export_sources(w.trial),
+        formats=lambda w: export_formats(w.trial),
+        code=script_code("export"),
+    script:
+        "../scripts/export.py"
+
+
+rule reference:
+    """armocap's joint angles against the lab's own (trials.<trial>.reference): per result and
+    joint the correlation, RMS difference and mean offset; a figure of the IK's."""
+    input:
+        angles="results/{trial}/angles.tsv",
+        reference=lambda w: config["trials"][w.trial]["reference"]["file"],
+    output:
+        comparison=report(
+            "results/{trial}/reference/comparison.tsv",
+            caption="../../report/reference.rst",
+            category="{trial}",
+            subcategory="7 Joint angles",
+            labels={"trial": "{trial}", "item": "reference/comparison.tsv (against the lab's angles)"},
+        ),
+        angles="results/{trial}/reference/angles.tsv",
+        record="results/{trial}/reference/reference.json",
+        png=report(
+            "results/{trial}/figures/reference.png",
+            caption="../../report/reference_figure.rst",
+            category="{trial}",
+            subcategory="7 Joint angles",
+            labels={"trial": "{trial}", "item": "joint angles against the lab's"},
+        ),
+    log:
+        "results/{trial}/logs/reference.log",
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        trial="{trial}",
+        trial_config=lambda w: config["trials"][w.trial],
+        reference=lambda w: config["trials"][w.trial]["reference"],
+        code=script_code("reference"),
+    script:
+        "../scripts/reference.py"

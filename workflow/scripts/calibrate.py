@@ -9,11 +9,12 @@ from armocap.errors import ArmocapError
 from armocap.files import write_json_atomic
 from armocap.model.personalise import personalise
 from armocap.pipeline.logs import step_log
+from armocap.pipeline.windows import resolved_entry
 
 sm = snakemake
 
 with step_log(sm.log[0], f"calibrate {sm.params.trial}") as log:
-    trial = TrialConfig.from_dict(sm.params.trial, sm.params.entry)
+    trial = TrialConfig.from_dict(sm.params.trial, resolved_entry(sm.params.trial, sm.params.entry)[0])
     data, clean, ref, _ = read_calibration(trial, CleaningSettings.from_dict(sm.params.cleaning))
     # the paper's geometry of the reference frame: from that frame (not the static pose) and
     # without the fixed shoulder's motion limit, which holds for the motion window only

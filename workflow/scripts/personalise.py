@@ -7,11 +7,12 @@ from armocap.config import TrialConfig
 from armocap.io.tables import read_clean
 from armocap.model.personalise import personalise
 from armocap.pipeline.logs import step_log
+from armocap.pipeline.windows import resolved_entry
 
 sm = snakemake
 
 with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
-    trial = TrialConfig.from_dict(sm.params.trial, sm.params.entry)
+    trial = TrialConfig.from_dict(sm.params.trial, resolved_entry(sm.params.trial, sm.params.entry)[0])
     # the cleaning summary's shoulder record (mode, source, a sphere fit) goes into the model
     summary = json.loads(Path(sm.input.summary).read_text())
     clean = read_clean(sm.input.clean)

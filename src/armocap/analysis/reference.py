@@ -77,3 +77,42 @@ def compare_angles(ours: pd.DataFrame, ref: pd.DataFrame) -> pd.DataFrame:
             )
         )
     return pd.DataFrame(rows, columns=list(COMPARE_COLUMNS))
+
+
+def match_offset(
+    column: np.ndarray, speed: np.ndarray, t: np.ndarray, *, max_lag_s: float | None = None
+) -> dict:
+    """The time of a reference file's row 0 on the recording's clock, by the lag at which the file's
+    own speed column (any unit: only its shape counts) best correlates with a marker's speed.
+
+    ``column`` (R,), the file's speed per row at the recording's rate; ``speed`` (T,) and ``t``
+    (T,) the marker's speed (m/s, NaN where missing) and the recording's times.  Every integer lag
+    ``k`` that keeps the R rows inside the recording is tried, row ``i`` against frame ``k + i``
+    (at most ``max_lag_s`` from the start when given); the lag of the largest Pearson
+    correlation over the rows both have wins, the earliest on a tie.  Returns a JSON-able record:
+    the lag (frames), ``offset_s`` (``t[lag]``), the correlation there and the runner-up's.
+    """
+    column = np.asarray(column, dtype=np.float64)
+    speed = np.asarray(speed, dtype=np.float64)
+    r, n = len(column), len(speed)
+    if r < 3 or r > n:
+        raise ValueError(f"the file has {r} rows, the recording {n} frames: no lag to try")
+    last = n - r
+    if max_lag_s is not None:
+        last = min(last, int(np.searchsorted(t, t[0] + max_lag_s, side="right")) - 1)
+    scores = np.full(last + 1, -np.inf)
+    for k in range(last + 1):
+        a, b = column, speed[k : k + r]
+        ok = np.isfinite(a) & np.isfinite(b)
+        if ok.sum() >= 3 and np.std(a[ok]) > 0 and np.std(b[ok]) > 0:
+            scores[k] = float(np.corrcoef(a[ok], b[ok])[0, 1])
+    best = int(np.argmax(scores))
+    if not np.isfinite(scores[best]):
+        raise ValueError("the file's speed column and the marker's speed overlap at no lag")
+    others = np.delete(scores, range(max(0, best - 5), min(len(scores), best + 6)))
+    return {
+        "lag_frames": best,
+        "offset_s": float(t[best]),
+        "corr": float(scores[best]),
+        "corr_runner_up": float(others.max()) if others.size and np.isfinite(others.max()) else None,
+    }

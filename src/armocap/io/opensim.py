@@ -51,15 +51,16 @@ text that reads back to the same double.
 
 Coordinate names
 ----------------
-:data:`OPENSIM_COORDINATES` renames armocap's elbow and wrist angles to the coordinate names of
-OpenSim's upper-extremity models: ``elbow_flexion``, ``pro_sup``, ``flexion``, ``deviation`` are
-the coordinates of opensim-models' ``Models/WristModel/wrist.osim`` (commit
-84b487c4e3245359a64381e01f01b9cf4772d457); MoBL-ARMS (distributed on SimTK, not part of
-opensim-models, and not checked here) uses the same names for the elbow and wrist.  The
-shoulder's three angles keep armocap's names: they are X-Z'-Y'' Cardan angles of the upper arm,
-not the ``elv_angle``/``shoulder_elv``/``shoulder_rot`` of MoBL-ARMS (plane of elevation,
-elevation, axial rotation: a Y-X-Y sequence about its own axes), so a renamed column would be
-read as the wrong angle.  Pass ``names`` to export any other names.
+:data:`OPENSIM_COORDINATES` renames armocap's ISB angles (docs/method.md#joint-angles) to the
+coordinate names of OpenSim's upper-extremity models: ``elbow_flexion``, ``pro_sup``,
+``flexion``, ``deviation`` are the coordinates of opensim-models' ``Models/WristModel/wrist.osim``
+(commit 84b487c4e3245359a64381e01f01b9cf4772d457); ``elv_angle``, ``shoulder_elv`` and
+``shoulder_rot`` are the humerothoracic plane of elevation, elevation and axial rotation (the
+Y-X-Y sequence of Wu et al. 2005) of MoBL-ARMS (distributed on SimTK, not part of opensim-models,
+and not checked here).  The names say which angle a column holds; the zero pose and the signs
+are armocap's (docs/method.md#joint-angles), which a model's own coordinate may not share.  The
+flexion-first shoulder sequence keeps armocap's names (``shoulder_flexion``, ...), which no
+OpenSim model uses.  Pass ``names`` to export any other names.
 """
 
 from __future__ import annotations
@@ -80,24 +81,19 @@ if TYPE_CHECKING:
     import pandas as pd
 
 OPENSIM_COORDINATES: Mapping[str, str] = {
-    "el_flex": "elbow_flexion",
-    "el_pro": "pro_sup",
-    "wr_flex": "flexion",
-    "wr_dev": "deviation",
+    "shoulder_plane_of_elevation": "elv_angle",
+    "shoulder_elevation": "shoulder_elv",
+    "shoulder_axial_rotation": "shoulder_rot",
+    "elbow_flexion": "elbow_flexion",
+    "forearm_pronation": "pro_sup",
+    "wrist_flexion": "flexion",
+    "wrist_deviation": "deviation",
 }
-"""armocap angle name -> OpenSim coordinate name (opensim-models' wrist.osim); see the module notes."""
+"""armocap angle name (docs/method.md#joint-angles) -> OpenSim coordinate name; see the module notes."""
 
-OPENSIM_MOMENTS: Mapping[str, str] = {
-    "tau3": "elbow_flexion_moment",
-    "tau4": "pro_sup_moment",
-    "tau5": "flexion_moment",
-    "tau6": "deviation_moment",
-}
-"""armocap torque column -> the ``<coordinate>_moment`` name OpenSim's Inverse Dynamics writes.
-
-tau3/tau4 act about the elbow's n_a (flexion) and n_b (forearm long axis), tau5/tau6 about the
-wrist's (flexion, deviation); tau0..tau2 are the shoulder torque's world components, which no
-OpenSim coordinate has, and keep their names."""
+OPENSIM_MOMENTS: Mapping[str, str] = {k: f"{v}_moment" for k, v in OPENSIM_COORDINATES.items()}
+"""armocap torque name (the torque about an angle's axis, named as the angle) -> the
+``<coordinate>_moment`` name OpenSim's Inverse Dynamics writes."""
 
 STORAGE_FORMAT = "%16.8f"
 """OpenSim's default double format for Storage files (``IO::_DoubleFormat``: pad 8, precision 8)."""
