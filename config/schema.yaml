@@ -127,6 +127,43 @@ definitions:
           cutoff_hz: {type: number, exclusiveMinimum: 0}
           order: {type: integer, minimum: 1, maximum: 8}
 properties:
+  trial_sheet:
+    description: >
+      a tab-separated trial sheet, one row per trial (columns: config/trials.schema.yaml), read
+      besides trials; each row becomes trials.<trial> built on trial_defaults. null: no sheet
+    type: [string, "null"]
+  trial_defaults:
+    description: >
+      the part of a trial entry every row of the trial sheet shares (markers, shoulder, vertical,
+      ...); a row's columns override it. Not applied to the trials written under trials
+    type: object
+  side_defaults:
+    description: >
+      per side of the body, a part of a trial entry merged over trial_defaults for the sheet's rows
+      whose side column names it (e.g. the R- or L-prefixed labels)
+    type: object
+    additionalProperties: false
+    properties:
+      right: {type: object}
+      left: {type: object}
+  subjects:
+    description: >
+      subject id -> anthropometry, static trial and calibration shared by the trials that name
+      it (trials.<trial>.subject: <id>); the trials of a subject share one calibration,
+      results/subjects/<subject>/calibration.json. Each entry is checked in full (the trial's
+      forms of subject, static and calibration) before the trials take it
+    type: object
+    propertyNames:
+      pattern: "^[A-Za-z0-9_-]+$"
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      properties:
+        height: {type: number, description: body height (m), as trials.<trial>.subject.height}
+        mass: {type: number, description: body mass (kg), as trials.<trial>.subject.mass}
+        lengths: {type: object, description: as trials.<trial>.subject.lengths}
+        static: {type: object, description: as trials.<trial>.static}
+        calibration: {type: object, description: as trials.<trial>.calibration}
   trials:
     description: one entry per recording; the name becomes results/<name>/
     type: object

@@ -471,8 +471,16 @@ def default_calibration(schema_path: str | Path = SCHEMA_PATH) -> dict[str, Any]
 
 
 def load_config(path: str | Path, schema_path: str | Path = SCHEMA_PATH) -> dict[str, Any]:
-    """Read a config file and validate it: every default of the schema filled in."""
-    return validate_config(load_yaml(path), schema_path, file=str(path))
+    """Read a config file and validate it: every default of the schema filled in (its trial sheet
+    and subjects expanded into trials first, :mod:`armocap.study`)."""
+    from armocap.study import expand_study
+
+    config = load_yaml(path)
+    study = expand_study(config, schema_path, file=str(path))
+    try:
+        return validate_config(config, schema_path, file=str(path))
+    except ConfigError as exc:
+        raise study.locate(exc) from None
 
 
 @dataclass(frozen=True)

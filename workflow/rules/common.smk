@@ -1,6 +1,7 @@
 # Helpers: config validation and look-ups, wildcard constraints, final targets. No rules here.
 import re
 from pathlib import Path
+from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
@@ -17,6 +18,7 @@ from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash, use_import_cache
 from armocap.pipeline.variants import BASE, plan
+from armocap.study import expand_study, subject_calibrations
 from armocap.plots.plan import (
     GRID_FIGURES,
     TRAJECTORY_FIGURES,
@@ -26,6 +28,8 @@ from armocap.plots.plan import (
 )
 
 try:
+    # the trial sheet's rows and the trials' subjects (subjects:) become plain trials first
+    STUDY = expand_study(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
     # the benchmark set's trials (<case>-<method>) join the config's before it is validated
     BENCHMARK = benchmark_section(
         config.get("benchmark"), "config/schema.yaml", file="config/config.yaml (with any --configfile)"
@@ -36,9 +40,15 @@ try:
 
         BENCH_TRIALS = benchmark_trials(BENCHMARK)
         config["trials"] = {**(config.get("trials") or {}), **BENCH_TRIALS}
-    validate_config(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
+    try:
+        validate_config(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
+    except ConfigError as exc:
+        raise STUDY.locate(exc) from None
+    # subject -> the trial that lends its shared calibration its marker set, and its entry
+    SUBJECT_CALIBRATIONS = subject_calibrations(config, STUDY)
 except ConfigError as exc:
     raise WorkflowError(f"invalid configuration: {exc}") from None
+SUBJECTS = sorted(SUBJECT_CALIBRATIONS)
 BENCH_CASES = benchmark_cases(BENCHMARK) if BENCHMARK else []
 # a trial's calibration entry when its config names none (then only a method that uses it runs it)
 DEFAULT_CALIBRATION = default_calibration("config/schema.yaml")
@@ -78,6 +88,7 @@ def one_of(names):
 
 wildcard_constraints:
     trial=one_of(TRIALS),
+    subject=one_of(SUBJECTS) if SUBJECTS else "(?!)",
     case=one_of(BENCH_CASES) if BENCH_CASES else "(?!)",
     variant=one_of(VARIANTS) if VARIANTS else "(?!)",
     objective=one_of(GRID_OBJECTIVES),
@@ -218,12 +229,43 @@ def calibration_file(wildcards):
     return [str(path)]
 
 
+def calibration_path(trial):
+    """The trial's calibration.json: its subject's shared one (a trial naming a subject and no
+    calibration entry of its own), else its own."""
+    subject = STUDY.shared.get(trial)
+    if subject is not None:
+        return f"results/subjects/{subject}/calibration.json"
+    return f"results/{trial}/calibration.json"
+
+
+def subject_trial(wildcards):
+    """The trial that lends the subject's calibration its recording, marker set and cleaning."""
+    return SUBJECT_CALIBRATIONS[wildcards.subject]["trial"]
+
+
+def subject_calibration_entry(subject):
+    """The subject's calibration entry as the calibration reads it (a trial entry: the subject's
+    first trial's, its static and calibration the subject's)."""
+    return SUBJECT_CALIBRATIONS[subject]["entry"]
+
+
+def subject_recording(what):
+    """An input function: the recording of the subject's calibration trial (raw, static or the
+    calibration file), checked as the trial's own are."""
+
+    def inputs(wildcards):
+        w = SimpleNamespace(trial=subject_trial(wildcards))
+        return {"raw": raw_file, "static": static_file, "calibration": calibration_file}[what](w)
+
+    return inputs
+
+
 def calibration_input(wildcards):
     """calibration.json for a personalisation that uses it (method functional or optimised), else
     none: the paper's personalisation neither waits for nor reruns with the calibration."""
     if config["trials"][wildcards.trial]["personalise"]["method"] == "landmarks":
         return []
-    return [f"results/{wildcards.trial}/calibration.json"]
+    return [calibration_path(wildcards.trial)]
 
 
 def calibrated_shoulder_input(wildcards):
@@ -231,7 +273,7 @@ def calibrated_shoulder_input(wildcards):
     carries it), else none."""
     shoulder = config["trials"][wildcards.trial]["shoulder"]
     if isinstance(shoulder, dict) and shoulder["centre"] == "calibrated":
-        return [f"results/{wildcards.trial}/calibration.json"]
+        return [calibration_path(wildcards.trial)]
     return []
 
 
@@ -293,7 +335,7 @@ def final_targets():
             f"results/{t}/markers_clean.tsv",
             f"results/{t}/sta_distances.tsv",
             f"results/{t}/model.json",
-            *([f"results/{t}/calibration.json"] if needs_calibration(t) else []),
+            *([calibration_path(t)] if needs_calibration(t) else []),
             f"results/{t}/ik.tsv",
             f"results/{t}/checks/mechanics.json",
             *(

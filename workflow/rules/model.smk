@@ -233,3 +233,42 @@ rule calibrate:
         code=script_code("calibrate"),
     script:
         "../scripts/calibrate.py"
+
+
+rule calibrate_subject:
+    """The calibration stage once for a subject (subjects.<subject>): the joint centres and axes
+    that every trial of the subject without a calibration entry of its own shares. Its frames,
+    marker set and cleaning are those of the subject's first trial in sorted order; no trial's
+    own first pose is in it (each trial's personalisation places the arm itself)."""
+    input:
+        raw=subject_recording("raw"),
+        static=subject_recording("static"),
+        calibration=subject_recording("calibration"),
+    output:
+        calibration=report(
+            "results/subjects/{subject}/calibration.json",
+            caption="../../report/calibration.rst",
+            category="subject {subject}",
+            subcategory="2 Model and mechanics checks",
+            labels={"subject": "{subject}", "item": "calibration (calibration.json)"},
+        ),
+    log:
+        "results/subjects/{subject}/logs/calibrate.log",
+    benchmark:
+        "results/subjects/{subject}/benchmarks/calibrate.tsv"
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        trial=subject_trial,
+        subject="{subject}",
+        trials=lambda w: SUBJECT_CALIBRATIONS[w.subject]["trials"],
+        entry=lambda w: subject_calibration_entry(w.subject),
+        cleaning=lambda w: clean_settings(subject_trial(w)),
+        settings=config["calibration"],
+        code=script_code("calibrate"),
+    script:
+        "../scripts/calibrate.py"

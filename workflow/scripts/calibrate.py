@@ -11,8 +11,13 @@ from armocap.model.personalise import personalise
 from armocap.pipeline.logs import step_log
 
 sm = snakemake
+# rule calibrate_subject: one calibration shared by the subject's trials, so that it holds no
+# trial's own state (the motion window's shoulder path is each trial's, made by its personalise)
+subject = getattr(sm.params, "subject", None)
 
-with step_log(sm.log[0], f"calibrate {sm.params.trial}") as log:
+with step_log(
+    sm.log[0], f"calibrate {sm.params.trial}" if subject is None else f"calibrate subject {subject}"
+) as log:
     trial = TrialConfig.from_dict(sm.params.trial, sm.params.entry)
     data, clean, ref, _ = read_calibration(trial, CleaningSettings.from_dict(sm.params.cleaning))
     # the paper's geometry of the reference frame: from that frame (not the static pose) and
@@ -26,7 +31,7 @@ with step_log(sm.log[0], f"calibrate {sm.params.trial}") as log:
             CalibrationSettings.from_dict(sm.params.settings),
             landmark_model,
             ref=ref,
-            motion_labels=motion_labels(trial),
+            motion_labels=motion_labels(trial) if subject is None else None,
         )
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=data.file) from exc
@@ -35,4 +40,6 @@ with step_log(sm.log[0], f"calibrate {sm.params.trial}") as log:
         log.info("%s: %s, centre %s m", joint, chosen.get("why") or chosen["source"], chosen["centre_m"])
     for warning in result.warnings:
         log.warning("trial %s: %s", trial.name, warning)
+    if subject is not None:
+        result.record["subject"] = {"id": subject, "trials": list(sm.params.trials)}
     write_json_atomic(sm.output.calibration, result.record)

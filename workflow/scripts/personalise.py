@@ -3,6 +3,8 @@
 import json
 from pathlib import Path
 
+import numpy as np
+
 from armocap.config import TrialConfig
 from armocap.io.tables import read_clean
 from armocap.model.personalise import personalise
@@ -24,19 +26,29 @@ with step_log(sm.log[0], f"personalise {sm.params.trial}") as log:
         record = json.loads(Path(sm.input.calibration[0]).read_text())
         if trial.shoulder_mode == "moving":  # the clean path is the calibrated centre (centre: calibrated)
             shoulder0 = shoulder_path(clean)[0]
+        elif "subject" in record:  # the subject's calibration: the centre in this trial's first frame
+            from armocap.calibration.recording import motion_labels
+            from armocap.calibration.stage import trunk_shoulder_path
+
+            trunk = record.get("trunk") or {}
+            local, reference = trunk.get("shoulder_local_m"), trunk.get("reference_m")
+            first = None
+            if local is not None:
+                first = trunk_shoulder_path(motion_labels(trial)[:1], reference, local)[0]
+            shoulder0 = first if first is not None and np.isfinite(first).all() else None
         else:
             shoulder0 = (record.get("motion") or {}).get("shoulder_first_m")
-            if shoulder0 is None:
-                from armocap.errors import DataError
+        if shoulder0 is None:
+            from armocap.errors import DataError
 
-                raise DataError(
-                    "the calibrated shoulder centre has no position in the window's first frame (the "
-                    "shoulder labels give no pose there: fewer than three present); start the window where "
-                    "they are, or fill their gaps",
-                    trial=trial.name,
-                    file=str(trial.file),
-                    field=f"trials.{trial.name}.shoulder",
-                )
+            raise DataError(
+                "the calibrated shoulder centre has no position in the window's first frame (the "
+                "shoulder labels give no pose there: fewer than three present); start the window where "
+                "they are, or fill their gaps",
+                trial=trial.name,
+                file=str(trial.file),
+                field=f"trials.{trial.name}.shoulder",
+            )
         model = personalise_calibrated(
             model,
             marker_array(clean, names=model.marker_names)[0],

@@ -66,6 +66,7 @@ __all__ = [
     "calibrate",
     "motion_shoulder_path",
     "select_frames",
+    "trunk_shoulder_path",
 ]
 
 CAMPBELL_2009 = (
@@ -570,15 +571,27 @@ def motion_shoulder_path(labels: np.ndarray, trunk: ClusterPoses | None, local: 
     With a trunk cluster the motion's labels are fitted to the calibration's reference shape (so
     that ``local``, in that shape's frame, stays valid); otherwise their centroid carries it.
     """
+    return trunk_shoulder_path(labels, None if trunk is None else trunk.reference, local)
+
+
+def trunk_shoulder_path(labels: np.ndarray, reference: np.ndarray | None, local: np.ndarray) -> np.ndarray:
+    """The calibrated shoulder centre over frames of shoulder ``labels`` (n, n_s, 3), m; NaN where
+    no trunk pose: ``local`` (in the frame of the trunk's ``reference`` shape, None: the labels'
+    centroid) carried by the labels' rigid fit to that shape.
+
+    The calibration record holds both (``trunk.reference_m``, ``trunk.shoulder_local_m``), which
+    belong to the subject and its marker placement, not to a trial: a trial sharing its subject's
+    calibration places the centre in its own frames with this."""
     labels = np.asarray(labels, dtype=float)
+    local = np.asarray(local, dtype=float)
     out = np.full((labels.shape[0], 3), np.nan)
-    if trunk is None:
+    if reference is None:
         present = np.isfinite(labels).all(axis=2)
         for t in range(labels.shape[0]):
             if present[t].any():
                 out[t] = labels[t, present[t]].mean(axis=0) + local
         return out
-    reference = np.asarray(trunk.reference, dtype=float)
+    reference = np.asarray(reference, dtype=float)
     for t in range(labels.shape[0]):
         ok = np.isfinite(labels[t]).all(axis=1)
         if ok.sum() >= 3:
