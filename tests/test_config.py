@@ -254,6 +254,7 @@ OBJECT_FORM = {
 
 # absent containers named like others elsewhere: (parent key, key) -> their valid form
 ABSENT_AT = {("lengths", segment): {"length": 0.3} for segment in ("upper_arm", "forearm", "hand")} | {
+    ("subjects", "steering"): {},  # a subject (named like the trial)
     ("benchmark", "controls"): ["control_exact"],
     ("benchmark", "cases"): ["case01"],
     ("benchmark", "methods"): ["landmarks"],

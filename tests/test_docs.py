@@ -25,7 +25,7 @@ DOCS = (
 """The Markdown files a user reads."""
 FORBIDDEN = ("DESIGN.md", "STYLE.md", "../shared")
 """Files outside what the repository ships; documentation must not send a reader there."""
-PLACEHOLDERS = {"trials": "<trial>"}
+PLACEHOLDERS = {"trials": "<trial>", "subjects": "<subject>"}
 """How config/README.md writes the free-form key under a mapping (a trial's name)."""
 
 FENCE = re.compile(r"^\s*(```|~~~)")
