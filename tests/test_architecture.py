@@ -203,13 +203,13 @@ def test_every_rule_hashes_its_own_script() -> None:
     """Each rule with a script passes ``code=script_code("<that script>")``: no list by hand."""
     rules = ROOT.glob("workflow/rules/*.smk")
     blocks = [b for f in rules for b in re.split(r"(?m)^(?=rule )", f.read_text()) if b.startswith("rule ")]
-    checked = 0
+    checked = set()  # calibrate and calibrate_subject run one script
     for block in blocks:
         script = re.search(r'script:\s*\n\s*"\.\./scripts/(\w+)\.py"', block)
         if script:
             assert f'code=script_code("{script.group(1)}")' in block, block.splitlines()[0]
-            checked += 1
-    assert checked == len(list(SCRIPTS.glob("*.py")))
+            checked.add(script.group(1))
+    assert checked == {p.stem for p in SCRIPTS.glob("*.py")}
 
 
 def test_versions_and_commit_are_reported() -> None:
