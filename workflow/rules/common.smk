@@ -351,7 +351,7 @@ def final_targets():
             *([f"results/{t}/export"] if export_formats(t) else []),
             *(
                 [f"results/{t}/reference/comparison.tsv", f"results/{t}/figures/reference.png"]
-                if config["trials"][t].get("reference")
+                if has_reference(t)
                 else []
             ),
             *([f"results/{t}/figures/animation.html"] if ANIMATION_KEY in grid_keys() else []),
@@ -366,6 +366,8 @@ def final_targets():
         if has_ablation(t):
             targets += [f"results/{t}/ablation/ablation.tsv", f"results/{t}/figures/ablation.png"]
     targets.append("results/summary.tsv")
+    if STUDY_TRIALS:
+        targets += ["results/study.tsv", "results/figures/study.png"]
     return targets + benchmark_targets()
 
 
@@ -568,3 +570,12 @@ def export_sources(trial):
             f"of the grid (e.g. {next(reversed(known))})"
         )
     return list(chosen)
+
+
+def has_reference(trial):
+    """Whether the trial compares its angles with the lab's (trials.<trial>.reference)."""
+    return bool(config["trials"][trial].get("reference"))
+
+
+# the study's trials: every trial but the benchmark set's (which has its own tables)
+STUDY_TRIALS = [t for t in TRIALS if t not in BENCH_TRIALS]

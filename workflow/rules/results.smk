@@ -414,3 +414,50 @@ rule reference:
         code=script_code("reference"),
     script:
         "../scripts/reference.py"
+
+
+rule study:
+    """The study: one row per trial (marker RMS in mm, solves, errors against the truth, the elbow
+    against the lab's angles) and error against rate across trials (median, IQR)."""
+    input:
+        ik=expand("results/{trial}/ik.tsv", trial=STUDY_TRIALS),
+        marker_fit=expand("results/{trial}/marker_fit/trajectory.tsv", trial=STUDY_TRIALS),
+        marker_fit_stats=expand("results/{trial}/marker_fit/stats.json", trial=STUDY_TRIALS),
+        errors=expand("results/{trial}/metrics/errors.tsv", trial=STUDY_TRIALS),
+        references=[f"results/{t}/reference/comparison.tsv" for t in STUDY_TRIALS if has_reference(t)],
+    output:
+        table=report(
+            "results/study.tsv",
+            caption="../../report/study.rst",
+            category="Study",
+            labels={"item": "study.tsv (one row per trial)"},
+        ),
+        rates=report(
+            "results/study_rates.tsv",
+            caption="../../report/study_rates.rst",
+            category="Study",
+            labels={"item": "study_rates.tsv (error against rate across trials)"},
+        ),
+        png=report(
+            "results/figures/study.png",
+            caption="../../report/study_figure.rst",
+            category="Study",
+            labels={"item": "the study at a glance"},
+        ),
+    log:
+        "results/logs/study.log",
+    conda:
+        ARMOCAP_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        trials=STUDY_TRIALS,
+        subjects={t: STUDY.subject_of.get(t, "") for t in STUDY_TRIALS},
+        entries={t: config["trials"][t] for t in STUDY_TRIALS},
+        with_reference=[t for t in STUDY_TRIALS if has_reference(t)],
+        truth_solve=["min_torque_change", "linear", min(GRID["rates"])],
+        code=script_code("study"),
+    script:
+        "../scripts/study.py"
