@@ -137,6 +137,18 @@ def test_snakemakes_own_error_messages_reach_the_console_whole(tmp_path) -> None
     assert (ours.stdout, ours.stderr) == (theirs.stdout, theirs.stderr)
 
 
+def test_a_config_error_is_printed_once_without_a_traceback(tmp_path) -> None:
+    project = scratch_project(tmp_path / "p")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"grid": {"ratez": [1, 2]}}))
+    run = snakemake(project, "-n", "--configfile", str(bad))
+    out = run.stdout + run.stderr
+    assert run.returncode == 1, out
+    assert out.count("invalid configuration") == 1, out
+    assert out.count("unknown key 'ratez' (did you mean 'rates'?)") == 1, out
+    assert "Traceback" not in out and 'File "' not in out and "WorkflowError" not in out, out
+
+
 @pytest.mark.slow
 def test_a_run_prints_one_line_per_job_the_failure_in_full_and_a_summary(tiny) -> None:
     run = snakemake(tiny, "-j2", "--keep-going", "--logger", "armocap")

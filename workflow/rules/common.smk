@@ -1,5 +1,6 @@
 # Helpers: config validation and look-ups, wildcard constraints, final targets. No rules here.
 import re
+import sys
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
@@ -25,6 +26,15 @@ from armocap.plots.plan import (
     trajectory_figure_keys,
 )
 
+
+def stop_on_config_error(exc):
+    """Print a config error once, as one message, and stop: no traceback (the config is wrong,
+    not the code). Raised as a WorkflowError, Snakemake would print it with the Snakefile's
+    line and a traceback fragment."""
+    logger.error(f"invalid configuration: {exc}")
+    sys.exit(1)
+
+
 try:
     # the benchmark set's trials (<case>-<method>) join the config's before it is validated
     BENCHMARK = benchmark_section(
@@ -38,7 +48,7 @@ try:
         config["trials"] = {**(config.get("trials") or {}), **BENCH_TRIALS}
     validate_config(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
 except ConfigError as exc:
-    raise WorkflowError(f"invalid configuration: {exc}") from None
+    stop_on_config_error(exc)
 BENCH_CASES = benchmark_cases(BENCHMARK) if BENCHMARK else []
 # a trial's calibration entry when its config names none (then only a method that uses it runs it)
 DEFAULT_CALIBRATION = default_calibration("config/schema.yaml")
@@ -50,7 +60,7 @@ TRIALS = sorted(config["trials"])
 try:
     PLANS = plan(config)
 except ConfigError as exc:
-    raise WorkflowError(f"invalid configuration: {exc}") from None
+    stop_on_config_error(exc)
 for _trial, _plan in PLANS.items():
     for _why in _plan.skipped:
         logger.warning(f"levers: {_why}: skipped for trial '{_trial}'")
