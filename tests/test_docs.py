@@ -235,3 +235,19 @@ def test_every_function_the_docs_name_exists() -> None:
         else:
             missing.append(dotted)
     assert not missing, missing
+
+
+def test_downloaded_recordings_are_ignored_and_the_shipped_trial_is_tracked() -> None:
+    import shutil
+
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    shipped = subprocess.run(
+        ["git", "ls-files", "data/raw"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert shipped, "the shipped trial is tracked under data/raw"
+    probe = ["data/raw/a_download.c3d", "data/raw/ADL001/trial.csv", *shipped]
+    ignored = subprocess.run(
+        ["git", "check-ignore", "--no-index", *probe], cwd=ROOT, capture_output=True, text=True
+    ).stdout.split()
+    assert ignored == probe[:2]
