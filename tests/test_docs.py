@@ -251,3 +251,15 @@ def test_downloaded_recordings_are_ignored_and_the_shipped_trial_is_tracked() ->
         ["git", "check-ignore", "--no-index", *probe], cwd=ROOT, capture_output=True, text=True
     ).stdout.split()
     assert ignored == probe[:2]
+
+
+def test_the_docs_name_the_markers_personalisation_needs_and_el_tip_as_optional() -> None:
+    from armocap.names import JOINT_LANDMARKS
+
+    needed = [m for names in JOINT_LANDMARKS.values() for m in names]
+    assert "el_tip" not in needed  # the code: only the joints' landmarks are required
+    for doc in ("docs/troubleshooting.md", "config/README.md"):
+        text = (ROOT / doc).read_text()
+        assert "(all six)" not in text, doc
+        row = next(line for line in text.splitlines() if "el_tip` and any other marker are optional" in line)
+        assert all(f"`{m}`" in row for m in needed), (doc, row)
