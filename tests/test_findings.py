@@ -404,3 +404,19 @@ def test_physics_beats_interpolation_without_truth() -> None:
     assert verdict("beats_spline", errors=worse) == "disagree"
     gone = errors_table(failures={("min_torque_change", "linear", n): ITER_LIMIT for n in RATES[1:]})
     assert verdict("beats_spline", errors=gone) == "no verdict"
+
+
+# ----------------------------------------------------------------------------------------------
+# what a row says about the data and about what it lacks
+
+
+def test_the_epsilon_row_names_the_trials_data() -> None:
+    from armocap.analysis.findings import trial_data_text
+
+    synthetic = trial_data_text({"file": "data/raw/s.csv", "truth": "data/raw/s.truth.tsv"})
+    real = trial_data_text({"file": "/data/ADL001/drinking.c3d", "format": None, "truth": None})
+    assert synthetic == "a synthetic trial"
+    assert real == "the c3d recording drinking.c3d"
+    assert trial_data_text({"file": "x.data", "format": "trc"}) == "the trc recording x.data"
+    row = findings(trial_data=real)["epsilon"]["this_run"]
+    assert "different data: the c3d recording drinking.c3d with" in row and "synthetic" not in row

@@ -153,6 +153,8 @@ rule figures:
     params:
         trial="{trial}",
         rates=config["grid"]["rates"],
+        # what the trial's data are, for the findings (synthetic, or the recording's format and file)
+        data=lambda w: {k: trial_entry(w.trial).get(k) for k in ("file", "format", "truth")},
         code=script_code("figures"),
     script:
         "../scripts/figures.py"

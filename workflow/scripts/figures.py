@@ -1,5 +1,6 @@
 """Rule figures: Figs. 4-6, the solver effort, the findings table and the torque smoothness table."""
 
+from armocap.analysis.findings import trial_data_text
 from armocap.pipeline.logs import step_log
 from armocap.plots.make import make_figures
 from armocap.plots.plan import GRID_FIGURES, solve_keys
@@ -19,6 +20,7 @@ with step_log(sm.log[0], f"figures {sm.params.trial}") as log:
         out={name: (sm.output[name], sm.output[f"{name}_svg"]) for name in GRID_FIGURES},
         findings_path=sm.output.findings,
         smoothness_path=sm.output.smoothness,
+        trial_data=trial_data_text(sm.params.data),
     )
     for r in findings.itertuples():
         log.info("[%s] %s: %s", r.verdict, r.claim, r.this_run)

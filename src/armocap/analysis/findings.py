@@ -14,11 +14,13 @@ verdict (:func:`failure_kind`), and the row says how many there were.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import PurePath
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from armocap.io.readers import EXTENSIONS
 from armocap.io.tables import residual_marker_names
 from armocap.measures import format_rate
 from armocap.names import (
@@ -160,6 +162,17 @@ def _rate_text(hz: Mapping[int, float], n: int) -> str:
     return f"{format_rate(hz[n])} Hz" if n in hz else f"n = {n}"
 
 
+def trial_data_text(entry: Mapping[str, Any]) -> str:
+    """What a trial's data are, for the findings (its config entry): ``a synthetic trial`` when it
+    has a truth file (the synthetic trials', shipped or of a benchmark set), else the recording's
+    format and file, e.g. ``the c3d recording ADL001.c3d``."""
+    if entry.get("truth"):
+        return "a synthetic trial"
+    file = PurePath(str(entry.get("file", "")))
+    kind = entry.get("format") or EXTENSIONS.get(file.suffix.lower(), "motion")
+    return f"the {kind} recording {file.name}" if file.name else f"a {kind} recording"
+
+
 def paper_findings(
     errors: pd.DataFrame,
     marker_fit: Mapping[str, Any],
@@ -168,6 +181,7 @@ def paper_findings(
     evolution: pd.DataFrame | None = None,
     residuals: Mapping[str, pd.DataFrame] | None = None,
     low_rate: int | None = None,
+    trial_data: str = "this trial's data",
 ) -> pd.DataFrame:
     """The table "The paper's findings, checked" for one trial.
 
@@ -189,6 +203,8 @@ def paper_findings(
         says the (objective, linear, 1) solve succeeded, the marker fit where its stats do.
     low_rate
         The n of Figs. 6(b) and 7-9 (the paper: 12, 8.33 Hz); default the lowest rate.
+    trial_data
+        What the trial's data are (:func:`trial_data_text`), beside the paper's real recording.
 
     Every verdict uses successful solves only; a failure counts only when the solver reported one
     of :data:`COUNTED_FAILURES`; a solve stopped by a clock gets no verdict (:func:`failure_kind`).
@@ -226,7 +242,7 @@ def paper_findings(
             f"(real recording, 50 samples: {paper_rms_mm:.1f} mm RMS)",
             f"residual sum {s:.4g} m^2, epsilon = {eps:.4g} m^2 "
             f"{'=' if follows else '!='} (1 + {slack:g}) x the sum; the {len(used)} converged 100 Hz solves "
-            f"{'use' if grid_uses else 'do not all use'} it (different data: a synthetic trial with "
+            f"{'use' if grid_uses else 'do not all use'} it (different data: {trial_data} with "
             f"{rms_mm:.1f} mm RMS residual)",
             _verdict(follows and grid_uses, partly=follows or grid_uses),
         )

@@ -70,12 +70,14 @@ def make_figures(
     findings_path: str | Path,
     smoothness_path: str | Path,
     marker_fit_path: str | Path | None = None,
+    trial_data: str = "this trial's data",
 ) -> pd.DataFrame:
     """Figs. 4-6 and the solver effort (``out``: name -> (png, svg)); the findings and smoothness tables.
 
     ``marker_fit_path``: the marker fit's trajectory.tsv; with it the smoothness table has a
     row for the marker fit (init ``ik``, n = 1) and the findings check Fig. 3's residuals and
-    the marker fit's torques.
+    the marker fit's torques.  ``trial_data``: what the trial's data are, for the findings
+    (:func:`armocap.analysis.findings.trial_data_text`).
     """
     from armocap.files import write_tsv_atomic
 
@@ -105,6 +107,7 @@ def make_figures(
         evolution=evolution,
         residuals=residuals,
         low_rate=low,
+        trial_data=trial_data,
     )
     write_tsv_atomic(findings_path, findings)
     return findings
