@@ -420,3 +420,27 @@ def test_the_epsilon_row_names_the_trials_data() -> None:
     assert trial_data_text({"file": "x.data", "format": "trc"}) == "the trc recording x.data"
     row = findings(trial_data=real)["epsilon"]["this_run"]
     assert "different data: the c3d recording drinking.c3d with" in row and "synthetic" not in row
+
+
+def test_a_reduced_grid_says_which_objectives_or_rates_it_lacks() -> None:
+    only_mtc = errors_table()
+    only_mtc = only_mtc[only_mtc["objective"].isin(["min_torque_change", BASELINE])]
+    rows = findings(errors=only_mtc)
+    for key in ("feasible_above", "min_torque_best"):
+        text = rows[key]["this_run"]
+        assert rows[key]["verdict"] == "no verdict"
+        assert "missing successful solves" not in text and "failed" not in text, text
+        assert "the grid has no feasible, min_torque solves at the reduced rates" in text, text
+    # the grid without rates of 12.5 Hz or more beyond 100 Hz
+    slow = errors_table()
+    slow = slow[(slow["rate_n"] == 1) | (slow["rate_n"] > 8)]
+    text = findings(errors=slow)["mtc_grows"]["this_run"]
+    assert text == "the grid has none of the reduced rates of 12.5 Hz or more (linear guess)", text
+
+
+def test_a_row_says_which_solves_failed_when_an_objective_never_converged() -> None:
+    failures = {("feasible", "linear", n): "Maximum_Iterations_Exceeded" for n in RATES if n > 1}
+    rows = findings(errors=errors_table(failures=failures))
+    text = rows["feasible_above"]["this_run"]
+    assert text == "every feasible solve at the reduced rates failed (linear guess)", text
+    assert "not in the grid" not in text and "has no" not in text

@@ -158,6 +158,36 @@ def _ok_smoothness(
     return _ok(sm)
 
 
+def _missing_text(
+    lin_all: pd.DataFrame,
+    objectives: tuple[str, ...],
+    hz: Mapping[int, float],
+    min_hz: float | None = None,
+) -> str:
+    """What a row on the reduced-rate linear-guess solves lacks: the rates or objectives the grid
+    does not have, or the objectives whose solves all failed there; empty if none of these."""
+    reduced = lin_all[lin_all["rate_n"] > 1]
+    where = "the reduced rates"
+    if min_hz is not None:
+        reduced = reduced[[hz.get(int(n), 0.0) >= min_hz - 1e-9 for n in reduced["rate_n"]]]
+        where = f"the reduced rates of {min_hz:g} Hz or more"
+    if not len(reduced):
+        return f"the grid has none of {where} (linear guess)"
+    present = set(reduced["objective"])
+    absent = [o for o in objectives if o not in present]
+    failed = [
+        o
+        for o in objectives
+        if o in present and not (reduced.loc[reduced["objective"] == o, "status"] == "success").any()
+    ]
+    parts = []
+    if absent:
+        parts.append(f"the grid has no {', '.join(absent)} solves at {where}")
+    if failed:
+        parts.append(f"every {', '.join(failed)} solve at {where} failed")
+    return "; ".join(parts) + " (linear guess)" if parts else ""
+
+
 def _rate_text(hz: Mapping[int, float], n: int) -> str:
     return f"{format_rate(hz[n])} Hz" if n in hz else f"n = {n}"
 
@@ -438,7 +468,7 @@ def paper_findings(
         row(
             "The feasible solution's error is consistently above the physiological ones",
             "consistently higher (Fig. 5)",
-            "missing successful solves",
+            _missing_text(lin_all, GRID_OBJECTIVES, hz) or "missing successful solves",
             "no verdict",
         )
 
@@ -483,7 +513,8 @@ def paper_findings(
         row(
             "Minimal torque is the most accurate down to about 12.5 Hz",
             "lowest error until 12.5 Hz",
-            "missing successful solves",
+            _missing_text(lin_all, GRID_OBJECTIVES, hz)
+            or "no reduced rate at which all three objectives converged (linear guess)",
             "no verdict",
         )
 
@@ -567,7 +598,10 @@ def paper_findings(
         row(
             "Minimal torque change's error grows only a little at the lowest rates",
             "comparably small error increase",
-            "missing successful solves",
+            _missing_text(lin_all, ("min_torque_change",), hz)
+            if "min_torque_change" not in piv.columns
+            else _missing_text(lin_all, (), hz, min_hz=PAPER_BEST_MIN_TORQUE_HZ)
+            or f"every solve at the reduced rates of {PAPER_BEST_MIN_TORQUE_HZ:g} Hz or more failed (linear guess)",
             "no verdict",
         )
 
