@@ -768,6 +768,25 @@ def shoulder_labels(entry: Any) -> tuple[str, ...]:
     return tuple(str(x) for x in labels)
 
 
+def shoulder_text(entry: Any) -> str:
+    """A trial's shoulder in words, for the report: fixed or moving, and where its centre comes
+    from (the labels' centroid, a sphere fit or the calibration stage's centre)."""
+    labels = ", ".join(shoulder_labels(entry))
+    spec = entry if isinstance(entry, Mapping) else {}
+    mode, centre = spec.get("mode", "fixed"), spec.get("centre", "centroid")
+    if centre == "sphere_fit" and spec.get("frame", "cluster") == "lab":
+        source = "a sphere fit of the elbow centre about a point fixed in the lab"
+    elif centre == "sphere_fit":
+        source = f"a sphere fit of the elbow centre in the cluster frame of {labels}"
+    elif centre == "calibrated":
+        source = f"the calibration stage's centre, carried by {labels}"
+    else:
+        source = f"the centroid of {labels}"
+    if mode == "moving":
+        return f"moving: it follows {source}, frame by frame"
+    return f"fixed in space: {source}" + (" (the paper's shoulder)" if centre == "centroid" else "")
+
+
 @dataclass(frozen=True)
 class TrialConfig:
     """One trial's settings (the ``trials.<name>`` entry, with defaults filled in).

@@ -1,4 +1,6 @@
 # Helpers: config validation and look-ups, wildcard constraints, final targets. No rules here.
+import json
+import os
 import re
 import sys
 from pathlib import Path
@@ -11,12 +13,14 @@ from armocap.config import (
     default_calibration,
     has_wheel,
     merged_cleaning,
+    shoulder_text,
     trial_start,
     validate_config,
 )
 from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash, use_import_cache
+from armocap.pipeline.reporting import CONFIG_FILES_ENV
 from armocap.pipeline.variants import BASE, plan
 from armocap.plots.plan import (
     GRID_FIGURES,
@@ -35,18 +39,36 @@ def stop_on_config_error(exc):
     sys.exit(1)
 
 
+def used_config_files():
+    """The config files this run's config comes from, in the order they apply: the Snakefile's
+    config/config.yaml (unless --replace-workflow-config drops it for the command line's), each
+    --configfile, and "--config" for values given there. The report's child Snakemake, whose
+    config file is a temporary copy, gets the run's own list from the report job."""
+    if os.environ.get(CONFIG_FILES_ENV):
+        return json.loads(os.environ[CONFIG_FILES_ENV])
+    given = [
+        os.path.relpath(f) if Path(f).is_relative_to(Path.cwd()) else str(f)
+        for f in workflow.overwrite_configfiles
+    ]
+    replaced = workflow.config_settings.replace_workflow_config and workflow.config_settings.overwrite_config
+    own = [] if replaced else [str(f) for f in workflow.configfiles if str(f) not in given]
+    extra = ["--config"] if workflow.config_settings.config else []
+    return [*own, *given, *extra]
+
+
+CONFIG_FILES = used_config_files()
+CONFIG_TEXT = ", ".join(CONFIG_FILES) or "(no config file)"
+
 try:
     # the benchmark set's trials (<case>-<method>) join the config's before it is validated
-    BENCHMARK = benchmark_section(
-        config.get("benchmark"), "config/schema.yaml", file="config/config.yaml (with any --configfile)"
-    )
+    BENCHMARK = benchmark_section(config.get("benchmark"), "config/schema.yaml", file=CONFIG_TEXT)
     BENCH_TRIALS = {}
     if BENCHMARK:
         from armocap.synth.study import benchmark_cases, benchmark_trials, case_of
 
         BENCH_TRIALS = benchmark_trials(BENCHMARK)
         config["trials"] = {**(config.get("trials") or {}), **BENCH_TRIALS}
-    validate_config(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
+    validate_config(config, "config/schema.yaml", file=CONFIG_TEXT)
 except ConfigError as exc:
     stop_on_config_error(exc)
 BENCH_CASES = benchmark_cases(BENCHMARK) if BENCHMARK else []
@@ -65,6 +87,13 @@ for _trial, _plan in PLANS.items():
     for _why in _plan.skipped:
         logger.warning(f"levers: {_why}: skipped for trial '{_trial}'")
 VARIANTS = sorted({v for p in PLANS.values() for v in p.variants})
+if os.environ.get(CONFIG_FILES_ENV):
+    # the report's child (validated above): what the introduction says about the run, for
+    # report/workflow.rst, whose template sees the config only
+    config["report_intro"] = {
+        "config_files": CONFIG_FILES,
+        "shoulders": {t: shoulder_text(config["trials"][t]["shoulder"]) for t in TRIALS},
+    }
 # The one software environment of every rule, for --sdm conda (the default install is pip).
 ARMOCAP_ENV = "../envs/armocap.yaml"
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"

@@ -21,6 +21,7 @@ rule report:
         runtime=10,
     params:
         config=config,
+        config_files=CONFIG_FILES,
         snakefile=workflow.main_snakefile,
         code=script_code("report"),
     script:

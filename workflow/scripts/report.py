@@ -6,5 +6,5 @@ from armocap.pipeline.reporting import build_report
 sm = snakemake
 
 with step_log(sm.log[0], "report") as log:
-    out = build_report(sm.params.snakefile, sm.params.config, sm.output[0])
+    out = build_report(sm.params.snakefile, sm.params.config, sm.output[0], sm.params.config_files)
     log.info(out)

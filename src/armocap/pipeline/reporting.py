@@ -8,6 +8,7 @@ trials added with ``--configfile`` or ``--config`` appear in the report, and a r
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -22,10 +23,21 @@ from armocap.errors import ArmocapError
 from armocap.files import atomic_path
 
 
+CONFIG_FILES_ENV = "ARMOCAP_CONFIG_FILES"
+"""The environment variable that hands the run's config files (JSON list) to the report's child
+Snakemake, whose own config file is the temporary copy; the report's introduction names them."""
+
+
 def build_report(
-    snakefile: str | os.PathLike[str], config: Mapping[str, Any], output: str | os.PathLike[str]
+    snakefile: str | os.PathLike[str],
+    config: Mapping[str, Any],
+    output: str | os.PathLike[str],
+    config_files: list[str] | None = None,
 ) -> str:
-    """Write the self-contained HTML report to ``output`` (atomically); returns Snakemake's output."""
+    """Write the self-contained HTML report to ``output`` (atomically); returns Snakemake's output.
+
+    ``config_files``: the config files (and ``--config``) the run used, named in the introduction.
+    """
     snakefile = Path(snakefile).resolve()
     with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as fh:
         yaml.safe_dump(dict(config), fh, sort_keys=False)
@@ -51,6 +63,8 @@ def build_report(
                 "all",
             ]
             env = {k: v for k, v in os.environ.items() if k != "SNAKEMAKE_PROFILE"}
+            if config_files is not None:
+                env[CONFIG_FILES_ENV] = json.dumps(list(config_files))
             done = subprocess.run(cmd, cwd=snakefile.parent, capture_output=True, text=True, env=env)
             if done.returncode != 0:
                 raise ArmocapError(f"snakemake --report failed:\n{done.stderr[-3000:]}", file=str(output))
