@@ -20,9 +20,14 @@ def render(config: dict) -> str:
 
 
 def test_the_shoulder_in_words() -> None:
-    assert shoulder_text(["RSHO", "RACR"]) == "fixed in space: the centroid of RSHO, RACR (the paper's shoulder)"
+    assert (
+        shoulder_text(["RSHO", "RACR"]) == "fixed in space: the centroid of RSHO, RACR (the paper's shoulder)"
+    )
     moving = {"labels": ["A", "B", "C"], "mode": "moving", "centre": "sphere_fit", "frame": "cluster"}
-    assert shoulder_text(moving) == "moving: it follows a sphere fit of the elbow centre in the cluster frame of A, B, C, frame by frame"
+    assert (
+        shoulder_text(moving)
+        == "moving: it follows a sphere fit of the elbow centre in the cluster frame of A, B, C, frame by frame"
+    )
     calibrated = {"labels": ["A"], "mode": "moving", "centre": "calibrated"}
     assert shoulder_text(calibrated).startswith("moving: it follows the calibration stage's centre")
 

@@ -22,7 +22,6 @@ import yaml
 from armocap.errors import ArmocapError
 from armocap.files import atomic_path
 
-
 CONFIG_FILES_ENV = "ARMOCAP_CONFIG_FILES"
 """The environment variable that hands the run's config files (JSON list) to the report's child
 Snakemake, whose own config file is the temporary copy; the report's introduction names them."""
