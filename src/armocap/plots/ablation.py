@@ -16,7 +16,7 @@ from matplotlib.lines import Line2D
 from armocap.analysis.ablation import BASE, HELDOUT
 from armocap.errors import DataError
 from armocap.names import BASELINE
-from armocap.plots.paper import (
+from armocap.plots.series import (
     _dodge,
     _failed_handle,
     _failure_slots,
