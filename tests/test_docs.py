@@ -235,3 +235,31 @@ def test_every_function_the_docs_name_exists() -> None:
         else:
             missing.append(dotted)
     assert not missing, missing
+
+
+def test_downloaded_recordings_are_ignored_and_the_shipped_trial_is_tracked() -> None:
+    import shutil
+
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    shipped = subprocess.run(
+        ["git", "ls-files", "data/raw"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert shipped, "the shipped trial is tracked under data/raw"
+    probe = ["data/raw/a_download.c3d", "data/raw/ADL001/trial.csv", *shipped]
+    ignored = subprocess.run(
+        ["git", "check-ignore", "--no-index", *probe], cwd=ROOT, capture_output=True, text=True
+    ).stdout.split()
+    assert ignored == probe[:2]
+
+
+def test_the_docs_name_the_markers_personalisation_needs_and_el_tip_as_optional() -> None:
+    from armocap.names import JOINT_LANDMARKS
+
+    needed = [m for names in JOINT_LANDMARKS.values() for m in names]
+    assert "el_tip" not in needed  # the code: only the joints' landmarks are required
+    for doc in ("docs/troubleshooting.md", "config/README.md"):
+        text = (ROOT / doc).read_text()
+        assert "(all six)" not in text, doc
+        row = next(line for line in text.splitlines() if "el_tip` and any other marker are optional" in line)
+        assert all(f"`{m}`" in row for m in needed), (doc, row)

@@ -1,5 +1,8 @@
 # Helpers: config validation and look-ups, wildcard constraints, final targets. No rules here.
+import json
+import os
 import re
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -11,12 +14,14 @@ from armocap.config import (
     default_calibration,
     has_wheel,
     merged_cleaning,
+    shoulder_text,
     trial_start,
     validate_config,
 )
 from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash, use_import_cache
+from armocap.pipeline.reporting import CONFIG_FILES_ENV
 from armocap.pipeline.variants import BASE, plan
 from armocap.study import expand_study, subject_calibrations
 from armocap.plots.plan import (
@@ -27,13 +32,40 @@ from armocap.plots.plan import (
     trajectory_figure_keys,
 )
 
+
+def stop_on_config_error(exc):
+    """Print a config error once, as one message, and stop: no traceback (the config is wrong,
+    not the code). Raised as a WorkflowError, Snakemake would print it with the Snakefile's
+    line and a traceback fragment."""
+    logger.error(f"invalid configuration: {exc}")
+    sys.exit(1)
+
+
+def used_config_files():
+    """The config files this run's config comes from, in the order they apply: the Snakefile's
+    config/config.yaml (unless --replace-workflow-config drops it for the command line's), each
+    --configfile, and "--config" for values given there. The report's child Snakemake, whose
+    config file is a temporary copy, gets the run's own list from the report job."""
+    if os.environ.get(CONFIG_FILES_ENV):
+        return json.loads(os.environ[CONFIG_FILES_ENV])
+    given = [
+        os.path.relpath(f) if Path(f).is_relative_to(Path.cwd()) else str(f)
+        for f in workflow.overwrite_configfiles
+    ]
+    replaced = workflow.config_settings.replace_workflow_config and workflow.config_settings.overwrite_config
+    own = [] if replaced else [str(f) for f in workflow.configfiles if str(f) not in given]
+    extra = ["--config"] if workflow.config_settings.config else []
+    return [*own, *given, *extra]
+
+
+CONFIG_FILES = used_config_files()
+CONFIG_TEXT = ", ".join(CONFIG_FILES) or "(no config file)"
+
 try:
     # the trial sheet's rows and the trials' subjects (subjects:) become plain trials first
-    STUDY = expand_study(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
+    STUDY = expand_study(config, "config/schema.yaml", file=CONFIG_TEXT)
     # the benchmark set's trials (<case>-<method>) join the config's before it is validated
-    BENCHMARK = benchmark_section(
-        config.get("benchmark"), "config/schema.yaml", file="config/config.yaml (with any --configfile)"
-    )
+    BENCHMARK = benchmark_section(config.get("benchmark"), "config/schema.yaml", file=CONFIG_TEXT)
     BENCH_TRIALS = {}
     if BENCHMARK:
         from armocap.synth.study import benchmark_cases, benchmark_trials, case_of
@@ -41,13 +73,13 @@ try:
         BENCH_TRIALS = benchmark_trials(BENCHMARK)
         config["trials"] = {**(config.get("trials") or {}), **BENCH_TRIALS}
     try:
-        validate_config(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
+        validate_config(config, "config/schema.yaml", file=CONFIG_TEXT)
     except ConfigError as exc:
         raise STUDY.locate(exc) from None
     # subject -> the trial that lends its shared calibration its marker set, and its entry
     SUBJECT_CALIBRATIONS = subject_calibrations(config, STUDY)
 except ConfigError as exc:
-    raise WorkflowError(f"invalid configuration: {exc}") from None
+    stop_on_config_error(exc)
 SUBJECTS = sorted(SUBJECT_CALIBRATIONS)
 BENCH_CASES = benchmark_cases(BENCHMARK) if BENCHMARK else []
 # a trial's calibration entry when its config names none (then only a method that uses it runs it)
@@ -60,11 +92,18 @@ TRIALS = sorted(config["trials"])
 try:
     PLANS = plan(config)
 except ConfigError as exc:
-    raise WorkflowError(f"invalid configuration: {exc}") from None
+    stop_on_config_error(exc)
 for _trial, _plan in PLANS.items():
     for _why in _plan.skipped:
         logger.warning(f"levers: {_why}: skipped for trial '{_trial}'")
 VARIANTS = sorted({v for p in PLANS.values() for v in p.variants})
+if os.environ.get(CONFIG_FILES_ENV):
+    # the report's child (validated above): what the introduction says about the run, for
+    # report/workflow.rst, whose template sees the config only
+    config["report_intro"] = {
+        "config_files": CONFIG_FILES,
+        "shoulders": {t: shoulder_text(config["trials"][t]["shoulder"]) for t in TRIALS},
+    }
 # The one software environment of every rule, for --sdm conda (the default install is pip).
 ARMOCAP_ENV = "../envs/armocap.yaml"
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
@@ -557,19 +596,30 @@ def result_sources(trial):
 
 def export_sources(trial):
     """The results the trial exports (trials.<trial>.export.sources; absent: IK, the marker fit and
-    every solve of the grid), refused when one is not a result of the trial."""
+    every solve of the grid; checked when the workflow is parsed)."""
     known = result_sources(trial)
     chosen = (config["trials"][trial].get("export") or {}).get("sources")
     if chosen is None:
         return [s for s in known if not s.startswith("baseline/")]
-    unknown = [s for s in chosen if s not in known]
-    if unknown:
-        raise WorkflowError(
-            f"invalid configuration: trial '{trial}': field trials.{trial}.export.sources: {unknown} are not "
-            f"results of this trial; results are ik, marker_fit, baseline/n<k> and <objective>/<init>/n<k> "
-            f"of the grid (e.g. {next(reversed(known))})"
-        )
     return list(chosen)
+
+
+def check_exports():
+    """Refuse an export source that is not a result of its trial, naming the field."""
+    for t in TRIALS:
+        known = result_sources(t)
+        chosen = (config["trials"][t].get("export") or {}).get("sources") or []
+        unknown = [s for s in chosen if s not in known]
+        if unknown:
+            stop_on_config_error(
+                ConfigError(
+                    f"{unknown} are not results of this trial; results are ik, marker_fit, "
+                    f"baseline/n<k> and <objective>/<init>/n<k> of the grid (e.g. {next(reversed(known))})",
+                    trial=t,
+                    file=CONFIG_TEXT,
+                    field=f"trials.{t}.export.sources",
+                )
+            )
 
 
 def has_reference(trial):
@@ -579,3 +629,4 @@ def has_reference(trial):
 
 # the study's trials: every trial but the benchmark set's (which has its own tables)
 STUDY_TRIALS = [t for t in TRIALS if t not in BENCH_TRIALS]
+check_exports()

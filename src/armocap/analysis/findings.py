@@ -14,11 +14,13 @@ verdict (:func:`failure_kind`), and the row says how many there were.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import PurePath
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from armocap.io.readers import EXTENSIONS
 from armocap.io.tables import residual_marker_names
 from armocap.measures import format_rate
 from armocap.names import (
@@ -156,8 +158,49 @@ def _ok_smoothness(
     return _ok(sm)
 
 
+def _missing_text(
+    lin_all: pd.DataFrame,
+    objectives: tuple[str, ...],
+    hz: Mapping[int, float],
+    min_hz: float | None = None,
+) -> str:
+    """What a row on the reduced-rate linear-guess solves lacks: the rates or objectives the grid
+    does not have, or the objectives whose solves all failed there; empty if none of these."""
+    reduced = lin_all[lin_all["rate_n"] > 1]
+    where = "the reduced rates"
+    if min_hz is not None:
+        reduced = reduced[[hz.get(int(n), 0.0) >= min_hz - 1e-9 for n in reduced["rate_n"]]]
+        where = f"the reduced rates of {min_hz:g} Hz or more"
+    if not len(reduced):
+        return f"the grid has none of {where} (linear guess)"
+    present = set(reduced["objective"])
+    absent = [o for o in objectives if o not in present]
+    failed = [
+        o
+        for o in objectives
+        if o in present and not (reduced.loc[reduced["objective"] == o, "status"] == "success").any()
+    ]
+    parts = []
+    if absent:
+        parts.append(f"the grid has no {', '.join(absent)} solves at {where}")
+    if failed:
+        parts.append(f"every {', '.join(failed)} solve at {where} failed")
+    return "; ".join(parts) + " (linear guess)" if parts else ""
+
+
 def _rate_text(hz: Mapping[int, float], n: int) -> str:
     return f"{format_rate(hz[n])} Hz" if n in hz else f"n = {n}"
+
+
+def trial_data_text(entry: Mapping[str, Any]) -> str:
+    """What a trial's data are, for the findings (its config entry): ``a synthetic trial`` when it
+    has a truth file (the synthetic trials', shipped or of a benchmark set), else the recording's
+    format and file, e.g. ``the c3d recording ADL001.c3d``."""
+    if entry.get("truth"):
+        return "a synthetic trial"
+    file = PurePath(str(entry.get("file", "")))
+    kind = entry.get("format") or EXTENSIONS.get(file.suffix.lower(), "motion")
+    return f"the {kind} recording {file.name}" if file.name else f"a {kind} recording"
 
 
 def paper_findings(
@@ -168,6 +211,7 @@ def paper_findings(
     evolution: pd.DataFrame | None = None,
     residuals: Mapping[str, pd.DataFrame] | None = None,
     low_rate: int | None = None,
+    trial_data: str = "this trial's data",
 ) -> pd.DataFrame:
     """The table "The paper's findings, checked" for one trial.
 
@@ -189,6 +233,8 @@ def paper_findings(
         says the (objective, linear, 1) solve succeeded, the marker fit where its stats do.
     low_rate
         The n of Figs. 6(b) and 7-9 (the paper: 12, 8.33 Hz); default the lowest rate.
+    trial_data
+        What the trial's data are (:func:`trial_data_text`), beside the paper's real recording.
 
     Every verdict uses successful solves only; a failure counts only when the solver reported one
     of :data:`COUNTED_FAILURES`; a solve stopped by a clock gets no verdict (:func:`failure_kind`).
@@ -226,7 +272,7 @@ def paper_findings(
             f"(real recording, 50 samples: {paper_rms_mm:.1f} mm RMS)",
             f"residual sum {s:.4g} m^2, epsilon = {eps:.4g} m^2 "
             f"{'=' if follows else '!='} (1 + {slack:g}) x the sum; the {len(used)} converged 100 Hz solves "
-            f"{'use' if grid_uses else 'do not all use'} it (different data: a synthetic trial with "
+            f"{'use' if grid_uses else 'do not all use'} it (different data: {trial_data} with "
             f"{rms_mm:.1f} mm RMS residual)",
             _verdict(follows and grid_uses, partly=follows or grid_uses),
         )
@@ -422,7 +468,7 @@ def paper_findings(
         row(
             "The feasible solution's error is consistently above the physiological ones",
             "consistently higher (Fig. 5)",
-            "missing successful solves",
+            _missing_text(lin_all, GRID_OBJECTIVES, hz) or "missing successful solves",
             "no verdict",
         )
 
@@ -467,7 +513,8 @@ def paper_findings(
         row(
             "Minimal torque is the most accurate down to about 12.5 Hz",
             "lowest error until 12.5 Hz",
-            "missing successful solves",
+            _missing_text(lin_all, GRID_OBJECTIVES, hz)
+            or "no reduced rate at which all three objectives converged (linear guess)",
             "no verdict",
         )
 
@@ -551,7 +598,10 @@ def paper_findings(
         row(
             "Minimal torque change's error grows only a little at the lowest rates",
             "comparably small error increase",
-            "missing successful solves",
+            _missing_text(lin_all, ("min_torque_change",), hz)
+            if "min_torque_change" not in piv.columns
+            else _missing_text(lin_all, (), hz, min_hz=PAPER_BEST_MIN_TORQUE_HZ)
+            or f"every solve at the reduced rates of {PAPER_BEST_MIN_TORQUE_HZ:g} Hz or more failed (linear guess)",
             "no verdict",
         )
 
