@@ -191,36 +191,35 @@ properties:
             auto (docs/method.md#movement-onset): the movement's onset to its offset, where a
             marker's speed crosses a fraction of its peak ({auto: {marker, threshold, smooth,
             span}} sets them), written to cleaning.json
-          oneOf:
-            - type: array
-              items: {type: number, minimum: 0}
-              minItems: 2
-              maxItems: 2
-            - const: auto
-            - type: object
+          type: [array, string, object]
+          items: {type: number, minimum: 0}
+          minItems: 2
+          maxItems: 2
+          pattern: "^auto$"
+          additionalProperties: false
+          required: [auto]
+          properties:
+            auto:
+              type: [object, "null"]
               additionalProperties: false
-              required: [auto]
               properties:
-                auto:
-                  type: object
-                  additionalProperties: false
-                  properties:
-                    marker:
-                      description: a label of the recording (default the trial's hand marker)
-                      type: string
-                      minLength: 1
-                    threshold:
-                      description: fraction of the peak speed (UE ADL database 3 %)
-                      type: number
-                      exclusiveMinimum: 0
-                      exclusiveMaximum: 1
-                    smooth:
-                      description: Hz, low-pass cut-off of the positions before differencing; null none
-                      type: [number, "null"]
-                      exclusiveMinimum: 0
-                    span:
-                      description: whole (first to last frame above) or peak (the peak's sub-movement)
-                      enum: [whole, peak]
+                marker:
+                  description: a label of the recording (default the trial's hand marker)
+                  type: string
+                  minLength: 1
+                threshold:
+                  description: fraction of the peak speed (UE ADL database 3 %)
+                  type: number
+                  exclusiveMinimum: 0
+                  exclusiveMaximum: 1
+                smooth:
+                  description: Hz, low-pass cut-off of the positions before differencing; null none
+                  type: [number, "null"]
+                  exclusiveMinimum: 0
+                span:
+                  description: whole (first to last frame above) or peak (the peak's sub-movement)
+                  type: string
+                  enum: [whole, peak]
         markers:
           description: >
             the model markers, in order: name -> the motion file's label (short form; the paper's
@@ -551,31 +550,27 @@ properties:
         thorax:
           description: >
             trunk markers for the joint angles' thorax (docs/method.md#joint-angles): ISB's
-            landmarks {IJ, C7, PX, T8} (each a label), or a lab's acromion markers {right, left}
+            landmarks IJ, C7, PX, T8 (each a label), or a lab's acromion markers right and left
             (a label or a list whose centroid is used) with an optional sternum label; absent:
             the lab's frame from vertical and forward
-          oneOf:
-            - type: object
-              additionalProperties: false
-              required: [IJ, C7, PX, T8]
-              properties:
-                IJ: {type: string, minLength: 1}
-                C7: {type: string, minLength: 1}
-                PX: {type: string, minLength: 1}
-                T8: {type: string, minLength: 1}
-            - type: object
-              additionalProperties: false
-              required: [right, left]
-              properties:
-                right:
-                  oneOf:
-                    - {type: string, minLength: 1}
-                    - {type: array, minItems: 1, items: {type: string, minLength: 1}}
-                left:
-                  oneOf:
-                    - {type: string, minLength: 1}
-                    - {type: array, minItems: 1, items: {type: string, minLength: 1}}
-                sternum: {type: string, minLength: 1}
+          type: object
+          additionalProperties: false
+          properties:
+            IJ: {type: string, minLength: 1}
+            C7: {type: string, minLength: 1}
+            PX: {type: string, minLength: 1}
+            T8: {type: string, minLength: 1}
+            right:
+              type: [string, array]
+              minLength: 1
+              minItems: 1
+              items: {type: string, minLength: 1}
+            left:
+              type: [string, array]
+              minLength: 1
+              minItems: 1
+              items: {type: string, minLength: 1}
+            sternum: {type: string, minLength: 1}
         reference:
           description: >
             the lab's own joint angles to compare with (docs/method.md#the-labs-own-angles): a
@@ -586,40 +581,37 @@ properties:
           required: [file, columns, time]
           properties:
             file: {type: string, minLength: 1}
-            format: {enum: [csv, tsv]}
+            format: {type: string, enum: [csv, tsv]}
             columns:
-              description: armocap angle name -> the file's column
+              description: armocap angle name (docs/method.md#joint-angles) -> the file's column
               type: object
               minProperties: 1
-              propertyNames:
-                enum: [shoulder_plane_of_elevation, shoulder_elevation, shoulder_axial_rotation,
-                  shoulder_flexion, shoulder_abduction, shoulder_rotation, elbow_flexion,
-                  forearm_pronation, wrist_flexion, wrist_deviation]
-              additionalProperties: {type: string, minLength: 1}
+              additionalProperties: false
+              properties:
+                shoulder_plane_of_elevation: {type: string, minLength: 1}
+                shoulder_elevation: {type: string, minLength: 1}
+                shoulder_axial_rotation: {type: string, minLength: 1}
+                shoulder_flexion: {type: string, minLength: 1}
+                shoulder_abduction: {type: string, minLength: 1}
+                shoulder_rotation: {type: string, minLength: 1}
+                elbow_flexion: {type: string, minLength: 1}
+                forearm_pronation: {type: string, minLength: 1}
+                wrist_flexion: {type: string, minLength: 1}
+                wrist_deviation: {type: string, minLength: 1}
             time:
               description: >
                 a time column's name (s); {offset: s} with rate; {onset: label, threshold}, row 0
                 at the label's movement onset; or {match: column, marker: label}, the file's speed
                 column aligned with the label's speed by the lag of best correlation
-              oneOf:
-                - {type: string, minLength: 1}
-                - type: object
-                  additionalProperties: false
-                  required: [offset]
-                  properties:
-                    offset: {type: number}
-                - type: object
-                  additionalProperties: false
-                  required: [onset]
-                  properties:
-                    onset: {type: string, minLength: 1}
-                    threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-                - type: object
-                  additionalProperties: false
-                  required: [match, marker]
-                  properties:
-                    match: {type: string, minLength: 1}
-                    marker: {type: string, minLength: 1}
+              type: [string, object]
+              minLength: 1
+              additionalProperties: false
+              properties:
+                offset: {type: number}
+                onset: {type: string, minLength: 1}
+                threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+                match: {type: string, minLength: 1}
+                marker: {type: string, minLength: 1}
             rate:
               description: Hz, the file's rate (default the recording's)
               type: number

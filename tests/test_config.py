@@ -226,10 +226,22 @@ OBJECT_FIELDS = [
 ]
 
 
+JSON_TYPES = {str: "string", float: "number", int: "integer", bool: "boolean", list: "array", dict: "object"}
+
+
 def wrong_value(node: dict):
+    """A value of a type the field does not take: its first type's wrong value, or, for a field
+    that takes several types (a window is a list, auto or an object), the first of WRONG_VALUE's
+    values of none of them."""
     types = node.get("type", "object")
     types = [types] if isinstance(types, str) else types
-    return WRONG_VALUE[types[0]]
+
+    def taken(value) -> bool:
+        kind = JSON_TYPES[type(value)]
+        return kind in types or (kind == "integer" and "number" in types)
+
+    value = WRONG_VALUE[types[0]]
+    return value if not taken(value) else next(v for v in WRONG_VALUE.values() if not taken(v))
 
 
 # containers the shipped config does not have, written out valid so that one wrong value in them
@@ -244,11 +256,16 @@ ABSENT = {
     "weights": ["uniform"],  # grid.weights
     "steering": ["el_in"],  # a marker set of grid.marker_sets or grid.ablation.marker_sets
     "window": [0.0, 0.1],  # calibration.window
+    "reference": {"file": "lab.csv", "columns": {"elbow_flexion": "elbow"}, "time": {"onset": "RFTP"}},
+    "thorax": {"right": ["RSHO"], "left": ["LSHO"]},
+    "formats": ["mot"],  # export.formats
+    "sources": ["ik"],  # export.sources
 }
 # the object form of a key the shipped config writes as a string
 OBJECT_FORM = {
     "wheel": ABSENT["wheel"],  # task.wheel: fit
     "weights": {"el_in": 1.0},  # ocp.weights: uniform
+    "window": {"auto": {}},  # a trial's window: [start, end]
 }
 
 
@@ -272,7 +289,9 @@ def set_path(config: dict, path: tuple, value) -> None:
                 child = node[part] = (
                     copy.deepcopy(OBJECT_FORM[part]) if part in OBJECT_FORM else {"label": child}
                 )
-            if isinstance(child, list) and isinstance(path[i + 1], str):
+            if isinstance(child, list) and isinstance(path[i + 1], str) and part in OBJECT_FORM:
+                child = node[part] = copy.deepcopy(OBJECT_FORM[part])  # a window's {auto: {...}}
+            elif isinstance(child, list) and isinstance(path[i + 1], str):
                 # the object form of a list-or-object key (shoulder), its defaults written out
                 props = load_yaml(SCHEMA)["properties"]["trials"]["additionalProperties"]["properties"]
                 defaults = {
@@ -295,6 +314,8 @@ def test_the_walk_covers_the_schema() -> None:
     names = {dotted(p) for p, _ in SCHEMA_FIELDS}
     for name in (
         "trials.steering.window.0",
+        "trials.steering.window.auto.threshold",
+        "trials.steering.reference.columns.elbow_flexion",
         "trials.steering.subject.mass",
         "trials.steering.cleaning.lowpass.order",
         "cleaning.swap_jump",

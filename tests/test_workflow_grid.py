@@ -305,3 +305,80 @@ def test_an_edit_of_the_inactive_solvers_options_reruns_no_computation(project) 
         assert rules_with_changed_params(project, ROOT / "src") <= {"report"}
     finally:
         config_file.write_text(shipped)
+
+
+def test_the_joint_angles_of_every_result_and_the_study(project) -> None:
+    res = project / "results" / "steering"
+    angles = pd.read_csv(res / "angles.tsv", sep="\t")
+    solves = [
+        f"{o}/{i}/n{n}"
+        for o in ("feasible", "min_torque_change")
+        for i in ("constant", "linear")
+        for n in RATES
+    ]
+    assert list(dict.fromkeys(angles["source"])) == [
+        "ik",
+        "marker_fit",
+        *(f"baseline/n{n}" for n in RATES),
+        *solves,
+    ]
+    ik = angles[angles["source"] == "ik"]
+    assert (
+        len(ik) == 49
+        and ik.filter(like="_deg").notna().all().all()
+        and ik.filter(like="_Nm").isna().all().all()
+    )
+    # the steering posture: the upper arm raised forward, the elbow bent, the forearm pronated
+    assert ik["shoulder_elevation_deg"].min() > 10 and ik["shoulder_elevation_deg"].max() < 60
+    assert ik["elbow_flexion_deg"].min() > 70 and ik["elbow_flexion_deg"].max() < 95
+    assert ik["forearm_pronation_deg"].min() > 60 and ik["forearm_pronation_deg"].max() < 150
+    for key in solves:
+        own = pd.read_csv(res / "solves" / key / "angles.tsv", sep="\t")
+        rows = angles[angles["source"] == key].reset_index(drop=True)
+        pd.testing.assert_frame_equal(own, rows, check_exact=True)
+        assert own["elbow_flexion_Nm"].iloc[:-1].notna().all() and np.isnan(own["elbow_flexion_Nm"].iloc[-1])
+    # elevation works against gravity: the mean elevation torque of min torque change is positive
+    mtc = angles[angles["source"] == "min_torque_change/linear/n1"]
+    assert mtc["shoulder_elevation_Nm"].mean() > 1.0
+    record = json.loads((res / "angles.json").read_text())
+    assert record["forward"] == "-z" and record["forward_source"]["estimated"]
+    assert record["thorax"] == "lab axes (vertical +y, forward -z)"
+    assert (res / "figures" / "angles.png").stat().st_size > 10_000
+    study = pd.read_csv(project / "results" / "study.tsv", sep="\t")
+    assert study["trial"].tolist() == ["steering"] and study["solves_success"].tolist() == [12]
+    assert 0 < study["marker_fit_rms_mm"].iloc[0] < 10 and study["elbow_err_mean_mm"].notna().all()
+    assert (project / "results" / "figures" / "study.png").is_file()
+
+
+def test_exports_of_chosen_results(project) -> None:
+    def chosen(config):
+        reduce(config)
+        config["trials"]["steering"]["export"] = {
+            "formats": ["mot", "sto", "trc", "csv"],
+            "sources": ["ik", "min_torque_change/linear/n12"],
+        }
+
+    edit_config(project, chosen)
+    run = snakemake(project, "-j2", "results/steering/export")
+    assert run.returncode == 0, run.stderr[-3000:]
+    out = project / "results" / "steering" / "export"
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [
+            "ik.mot",
+            "ik.trc",
+            "ik.csv",
+            *(f"min_torque_change-linear-n12.{e}" for e in ("mot", "sto", "trc", "csv")),
+        ]
+    )
+    head = (out / "min_torque_change-linear-n12.sto").read_text().splitlines()[:7]
+    assert head[:2] == ["Inverse Dynamics Generalized Forces", "version=1"] and head[5] == "endheader"
+    assert head[6].split("\t")[:3] == ["time", "elv_angle_moment", "shoulder_elv_moment"]
+
+    def unknown(config):
+        config["trials"]["steering"]["export"]["sources"] = ["ik", "min_torque_change/linear/n2"]
+
+    edit_config(project, unknown)
+    bad = snakemake(project, "-n")
+    assert bad.returncode != 0
+    assert "trials.steering.export.sources" in bad.stdout + bad.stderr and "n2" in bad.stdout + bad.stderr
+    edit_config(project, lambda config: config["trials"]["steering"].pop("export"))

@@ -13,8 +13,12 @@
 # The trial sheet (config/examples/ue_adl_study.tsv) has one row per trial: its recording,
 # subject, static trial and the lab's angles file. What every trial shares is below in
 # trial_defaults: the marker set of config/examples/ue_adl_drinking.yaml (clusters on the acromion,
-# upper arm, forearm and hand; the epicondyles and styloids from the static trial), the moving
-# shoulder at the calibrated centre and the optimised personalisation.
+# upper arm and forearm; the epicondyles and styloids from the static trial), the moving
+# shoulder at the calibrated centre and the optimised personalisation. The hand is the finger-base
+# marker RFB alone (with the styloids it gives the wrist's two angles): each of the hand cluster's
+# markers jumps by 11-13 mm in one sample somewhere in these trials (RHAN1 at 0.78 s and RHAN4 at
+# 5.98 s of ADL001's drinking, RHAN3 at 0.76 s of ADL003's reach), which the swap check refuses.
+# The static window is the first 0.25 s (ADL003's and ADL004's static trials last 0.30 s).
 #
 # The window: the whole movement, from its onset to its offset where the index fingertip's speed
 # (RFTP) crosses 3 % of its peak (window: auto, docs/method.md#movement-onset), as the database's
@@ -24,7 +28,10 @@
 # and forearm (RLA) lengths (mm). The sheet does not say between which landmarks the lengths were
 # taken; the usual anthropometric ones are assumed (acromion to lateral epicondyle, lateral
 # epicondyle to radial styloid). Each subject's calibration runs once over its drinking trial's
-# whole recording, which moves every joint, and both of its trials share it.
+# recording (ADL001's first 5.9 s, as config/examples/ue_adl_drinking.yaml), which moves every
+# joint, and both of its trials share it: the shoulder fused from SCoRE and the acromion offset, the
+# elbow from SCoRE fused with the epicondyles, the wrist the styloids' midpoint (a functional wrist
+# needs the hand's pose, which the finger-base marker alone does not give).
 #
 # The lab's angles: the angle files have no time column; their "Finger Velocity" column follows the
 # fingertip's speed frame by frame, so their first row is put on the recording's clock at the lag
@@ -47,16 +54,12 @@ trial_defaults:
     wr_th: {label: RSPR, source: static}
     wr_pi: {label: RSPU, source: static}
     hand: RFB
-    hand_2: {label: RHAN2, body: hand}
-    hand_3: {label: RHAN3, body: hand}
-    hand_4: {label: RHAN4, body: hand}
   static:
     format: vicon_csv
-    window: [0.0, 0.40]
+    window: [0.0, 0.25]
   clusters:
     upper_arm: [RUAR1, RUAR2, RUAR3, RUAR4]
     forearm: [RLAR1, RLAR2, RLAR3, RLAR4]
-    hand: [RHAN1, RHAN2, RHAN3, RHAN4]
   shoulder:
     labels: [RSHO1, RSHO2, RSHO3, RSHO4]
     mode: moving
@@ -85,13 +88,13 @@ subjects:
     calibration: &calibration
       file: data/raw/ADL001DR1.csv
       format: vicon_csv
-      window: [0.0, 7.6]
+      window: [0.0, 5.9]
       segments:
         upper_arm: [RUAR1, RUAR2, RUAR3, RUAR4]
         forearm: [RLAR1, RLAR2, RLAR3, RLAR4]
       shoulder: {method: fused}
       elbow: {method: functional}
-      wrist: {method: functional}
+      wrist: {method: landmarks}
   ADL003:
     height: 1.80
     mass: 100.0

@@ -164,6 +164,18 @@ def _describe(error: jsonschema.ValidationError, schema: Mapping[str, Any], file
     return ConfigError(error.message, trial=trial, file=file, field=field_name)
 
 
+def _specific(error: jsonschema.ValidationError) -> jsonschema.ValidationError:
+    """For a value that matches none of a oneOf's forms, the error of the form it comes closest to
+    (a list that is too short, not "not valid under any of the given schemas"), when that form is
+    of the value's own type; else the error itself."""
+    while error.validator in ("oneOf", "anyOf") and error.context:
+        same_type = [e for e in error.context if e.validator != "type" and e.validator != "const"]
+        if not same_type:
+            return error
+        error = jsonschema.exceptions.best_match(same_type)
+    return error
+
+
 def validate_config(
     config: dict[str, Any], schema_path: str | Path, *, file: str | None = None
 ) -> dict[str, Any]:
@@ -178,7 +190,7 @@ def validate_config(
     validator = _validator_with_defaults(schema)
     errors = sorted(validator.iter_errors(config), key=lambda e: (len(list(e.absolute_path)), str(e.path)))
     if errors:
-        raise _describe(errors[0], schema, file)
+        raise _describe(_specific(errors[0]), schema, file)
     for name, trial in config["trials"].items():
         w = trial["window"]
         if isinstance(w, list) and not w[0] < w[1]:  # auto: found in the data (docs/method.md#movement-onset)
@@ -188,6 +200,7 @@ def validate_config(
                 file=file,
                 field=f"trials.{name}.window",
             )
+        _check_angle_keys(name, trial, file)
         shoulder = trial["shoulder"]
         if (
             isinstance(shoulder, Mapping)
@@ -288,6 +301,47 @@ def validate_config(
         _check_lever_markers(name, trial, config, file)
     _check_levers(config, file)
     return config
+
+
+THORAX_FORMS = (("IJ", "C7", "PX", "T8"), ("right", "left"))
+"""The two forms of trials.<trial>.thorax: ISB's landmarks, or the acromions (and a sternum)."""
+
+REFERENCE_TIME_FORMS = ({"offset"}, {"onset"}, {"onset", "threshold"}, {"match", "marker"})
+"""The object forms of trials.<trial>.reference.time."""
+
+
+def _check_angle_keys(name: str, trial: Mapping[str, Any], file: str | None) -> None:
+    """The combinations the schema cannot say: a thorax of one form, a reference time of one."""
+    thorax = trial.get("thorax")
+    if thorax is not None:
+        keys = set(thorax)
+        isb, acromions = set(THORAX_FORMS[0]), set(THORAX_FORMS[1])
+        if not (keys == isb or acromions <= keys <= acromions | {"sternum"}):
+            raise ConfigError(
+                f"the thorax is ISB's four landmarks {{IJ, C7, PX, T8}} or the acromions {{right, left}} "
+                f"with an optional sternum, got {{{', '.join(sorted(keys))}}}",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.thorax",
+            )
+    reference = trial.get("reference")
+    if reference is not None and isinstance(reference.get("time"), Mapping):
+        keys = set(reference["time"])
+        if keys not in REFERENCE_TIME_FORMS:
+            raise ConfigError(
+                "reference.time is a column's name, {offset: s}, {onset: label, threshold: f} or "
+                f"{{match: column, marker: label}}, got {{{', '.join(sorted(keys))}}}",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.reference.time",
+            )
+        if keys == {"offset"} and reference.get("rate") is None:
+            raise ConfigError(
+                "reference.time {offset: s} needs the file's rate (reference.rate, Hz)",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.reference.rate",
+            )
 
 
 def _check_calibration(name: str, trial: Mapping[str, Any], file: str | None) -> None:
