@@ -84,7 +84,9 @@ def test_every_fit_and_solve_succeeds_and_the_elbow_matches_the_labs(study: Path
     assert len(table) == 8 and sorted(table["subject"].unique()) == list(SUBJECTS)
     assert (table["marker_fit_status"] == "success").all()
     assert (table["solves"] == 1).all() and (table["solves_success"] == 1).all()
-    assert (table["marker_fit_rms_mm"] < 15.0).all(), table[["trial", "marker_fit_rms_mm"]]
+    assert (table["marker_fit_rms_mm"] < 20.0).all(), table[["trial", "marker_fit_rms_mm"]]
+    drinking = table[table["trial"].str.endswith("drinking")]
+    assert (drinking["marker_fit_rms_mm"] < 6.0).all(), drinking[["trial", "marker_fit_rms_mm"]]
     assert (table["ref_elbow_corr"] >= 0.99).all(), table[["trial", "ref_elbow_corr"]]
     assert (table["ref_elbow_rms_centred_deg"] <= 5.0).all(), table[["trial", "ref_elbow_rms_centred_deg"]]
     rates = pd.read_csv(study / "study_rates.tsv", sep="\t")

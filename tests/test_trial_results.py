@@ -168,8 +168,8 @@ def test_the_studys_rows_and_rates() -> None:
     errors = pd.DataFrame(
         {
             "trial": ["a", "a", "b", "b", "c"],
-            "objective": ["min_torque_change"] * 4 + ["baseline"],
-            "init": ["linear"] * 4 + ["ik_spline"],
+            "objective": ["min_torque_change"] * 4 + ["ik_spline"],
+            "init": ["linear"] * 4 + ["none"],
             "rate_n": [1, 12, 1, 12, 12],
             "rate_hz": [100.0, 100 / 12, 100.0, 100 / 12, 100 / 12],
             "status": ["success", "success", "success", "failed", "success"],
@@ -268,3 +268,35 @@ def test_window_auto_and_a_reference_validate() -> None:
     )
     validate_config(config, ROOT / "config" / "schema.yaml", file="config/config.yaml")
     assert config["trials"]["steering"]["window"] == {"auto": {"marker": "RHand", "threshold": 0.05}}
+
+
+def test_a_study_without_truths_has_no_truth_errors() -> None:
+    errors = pd.DataFrame(
+        {
+            "trial": ["a", "b"],
+            "objective": ["min_torque_change"] * 2,
+            "init": ["linear"] * 2,
+            "rate_n": [12, 12],
+            "rate_hz": [100 / 12] * 2,
+            "status": ["success"] * 2,
+            "heldout_residual_rms": [0.004, 0.006],
+            "variant": ["base"] * 2,
+        }
+    )
+    rates = study_rates(errors)
+    assert rates["elbow_err_mean_mm_n"].tolist() == [0] and np.isnan(
+        rates["elbow_err_mean_mm_median"].iloc[0]
+    )
+    table = pd.DataFrame({"hand_res": [0.001], "t": [0.0]})
+    row = study_row(
+        "a",
+        "",
+        {},
+        table,
+        table,
+        {},
+        errors[errors["trial"] == "a"],
+        None,
+        ("min_torque_change", "linear", 12),
+    )
+    assert np.isnan(row["elbow_err_mean_mm"]) and row["truth_solve"] == ""

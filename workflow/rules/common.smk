@@ -1,4 +1,5 @@
 # Helpers: config validation and look-ups, wildcard constraints, final targets. No rules here.
+import copy
 import json
 import os
 import re
@@ -60,6 +61,10 @@ def used_config_files():
 
 CONFIG_FILES = used_config_files()
 CONFIG_TEXT = ", ".join(CONFIG_FILES) or "(no config file)"
+
+# the config as the run was given it, before the trial sheet, the subjects and the benchmark set
+# become trials: the report's own Snakemake run (rule report) expands it again, as this one did
+RUN_CONFIG = copy.deepcopy(config)
 
 try:
     # the trial sheet's rows and the trials' subjects (subjects:) become plain trials first

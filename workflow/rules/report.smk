@@ -20,7 +20,7 @@ rule report:
         mem_mb=2000,
         runtime=10,
     params:
-        config=config,
+        config=RUN_CONFIG,
         config_files=CONFIG_FILES,
         snakefile=workflow.main_snakefile,
         code=script_code("report"),

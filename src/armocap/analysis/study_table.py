@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from armocap.names import BASELINE
+
 RESIDUAL_SUFFIX = "_res"
 STUDY_COLUMNS = (
     "trial",
@@ -61,7 +63,8 @@ def study_row(
     truth_solve: tuple[str, str, int],
 ) -> dict[str, Any]:
     """One trial's row of study.tsv (see the module's docstring)."""
-    solves = errors[(errors["objective"] != "baseline") & (errors.get("variant", "base") == "base")]
+    base = errors["variant"].fillna("base") == "base" if "variant" in errors else True
+    solves = errors[(errors["objective"] != BASELINE) & base]
     row: dict[str, Any] = {
         "trial": name,
         "subject": subject,
@@ -83,7 +86,7 @@ def study_row(
     }
     o, i, n = truth_solve
     pick = solves[(solves["objective"] == o) & (solves["init"] == i) & (solves["rate_n"] == n)]
-    if len(pick) and pick["elbow_err_mean_mm"].notna().any():
+    if len(pick) and "elbow_err_mean_mm" in pick and pick["elbow_err_mean_mm"].notna().any():
         row["elbow_err_mean_mm"] = float(pick["elbow_err_mean_mm"].iloc[0])
         row["wrist_err_mean_mm"] = float(pick["wrist_err_mean_mm"].iloc[0])
         row["truth_solve"] = f"{o}/{i}/n{n}"
@@ -115,7 +118,8 @@ def study_rates(errors: pd.DataFrame) -> pd.DataFrame:
         row["trials"] = int(g["trial"].nunique())
         row["success"] = int((g["status"] == "success").sum()) if "status" in g else len(g)
         for m in RATE_MEASURES:
-            v = g[m].to_numpy(dtype=float)
+            # the truth's errors only where a trial has a truth (errors.tsv has them then)
+            v = g[m].to_numpy(dtype=float) if m in g else np.array([])
             v = v[np.isfinite(v)]
             if m == "heldout_residual_rms":
                 v = v * 1000.0

@@ -7,6 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from armocap.names import BASELINE
 from armocap.plots.style import apply_style
 
 
@@ -38,7 +39,7 @@ def plot_study(study: pd.DataFrame, rates: pd.DataFrame) -> plt.Figure:
     ax.set_ylabel("elbow flexion against the lab (deg)")
     ax.set_title("IK's elbow flexion against the lab's", fontsize=9)
     ax = axes[2]
-    grid = rates[rates["objective"] != "baseline"] if "objective" in rates else rates
+    grid = rates[rates["objective"] != BASELINE] if "objective" in rates else rates
     for (o, i), g in grid.groupby(["objective", "init"], sort=True):
         g = g.sort_values("rate_hz")
         line = ax.plot(
