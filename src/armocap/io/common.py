@@ -22,6 +22,18 @@ FORMATS: tuple[str, ...] = ("optitrack_csv", "c3d", "trc", "vicon_csv")
 LENGTH_UNITS: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
 """Length unit -> metres per unit."""
 
+TRC_KEYS = (
+    "DataRate",
+    "CameraRate",
+    "NumFrames",
+    "NumMarkers",
+    "Units",
+    "OrigDataRate",
+    "OrigDataStartFrame",
+    "OrigNumFrames",
+)
+"""The TRC header keys (line 2), in the order OpenSim reads and writes them."""
+
 
 RATE_TOLERANCE = 0.01
 """Largest relative disagreement allowed between the header frame rate and the time column."""

@@ -75,7 +75,7 @@ import numpy as np
 
 from armocap.errors import DataError
 from armocap.files import atomic_path
-from armocap.io.common import LENGTH_UNITS, RATE_TOLERANCE
+from armocap.io.common import LENGTH_UNITS, RATE_TOLERANCE, TRC_KEYS
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -100,18 +100,6 @@ STORAGE_FORMAT = "%16.8f"
 
 IK_DESCRIPTION = "\nUnits are S.I. units (second, meters, Newtons, ...)\nAngles are in {unit}.\n"
 """The description OpenSim's Inverse Kinematics tool writes between ``inDegrees`` and ``endheader``."""
-
-TRC_KEYS = (
-    "DataRate",
-    "CameraRate",
-    "NumFrames",
-    "NumMarkers",
-    "Units",
-    "OrigDataRate",
-    "OrigDataStartFrame",
-    "OrigNumFrames",
-)
-"""The TRC header keys (line 2), in the order OpenSim reads and writes them."""
 
 
 # --------------------------------------------------------------------------------------------

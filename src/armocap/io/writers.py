@@ -23,7 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from armocap.errors import DataError
 from armocap.files import atomic_path
-from armocap.io.common import LENGTH_UNITS
+from armocap.io.common import LENGTH_UNITS, TRC_KEYS
 
 MOTIVE_UNIT_NAMES: dict[str, str] = {"mm": "Millimeters", "cm": "Centimeters", "m": "Meters"}
 """Length unit -> the 'Length Units' value Motive writes."""
@@ -423,18 +423,7 @@ def write_trc(
     n_frames, n_labels = xyz.shape[:2]
     lines = [
         "\t".join(["PathFileType", "4", "(X/Y/Z)", path.name]),
-        "\t".join(
-            [
-                "DataRate",
-                "CameraRate",
-                "NumFrames",
-                "NumMarkers",
-                "Units",
-                "OrigDataRate",
-                "OrigDataStartFrame",
-                "OrigNumFrames",
-            ]
-        ),
+        "\t".join(TRC_KEYS),
         "\t".join(
             [
                 f"{rate:.6f}",
