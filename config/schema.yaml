@@ -616,6 +616,14 @@ properties:
               description: Hz, the file's rate (default the recording's)
               type: number
               exclusiveMinimum: 0
+            zero:
+              description: >
+                the pose where the lab's angles are zero: anatomical (absent; armocap's own zero)
+                or static, the static trial's posture (armocap's angles compared less its own in
+                that posture: the model posed by IK of the static trial's mean markers; needs a
+                static trial and a moving shoulder at the calibrated centre or the centroid)
+              type: string
+              enum: [anatomical, static]
         export:
           description: >
             files to write per result (docs/pipeline.md#exports): OpenSim's .mot (angles) and

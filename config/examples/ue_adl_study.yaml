@@ -38,7 +38,9 @@
 # where that column correlates best with RFTP's speed (reference.time.match). The elbow's flexion,
 # the forearm's rotation and the wrist's angles are mapped; the lab's conventions (its zero pose,
 # axes and signs) are not stated by the database: docs/method.md#the-labs-own-angles gives what
-# explains the offsets that remain, with the numbers.
+# explains the offsets that remain, with the numbers. The lab's elbow flexion is zero in the static
+# trial's posture (seated, elbow flexed), so armocap's angles are compared less its own there
+# (reference.zero: static: the model posed by IK of the static trial's mean markers).
 #
 # The grid: minimal torque change, linear guess, at 100, 25 and 8.33 Hz (n = 1, 4, 12): a study's
 # question is the error across trials against rate, not every objective.
@@ -71,6 +73,7 @@ trial_defaults:
   personalise: {method: optimised}
   reference:
     format: csv
+    zero: static
     columns:
       elbow_flexion: elbow flexion-extension
       forearm_pronation: forearm pronation-supination

@@ -342,6 +342,25 @@ def _check_angle_keys(name: str, trial: Mapping[str, Any], file: str | None) -> 
                 file=file,
                 field=f"trials.{name}.reference.rate",
             )
+    if reference is not None and reference.get("zero") == "static":
+        shoulder = trial.get("shoulder")
+        moving = isinstance(shoulder, Mapping) and shoulder.get("mode") == "moving"
+        centre = shoulder.get("centre") if isinstance(shoulder, Mapping) else "centroid"
+        why = (
+            "a static trial (trials.<trial>.static)"
+            if "static" not in trial
+            else None
+            if moving and centre in ("calibrated", "centroid")
+            else "a moving shoulder at the calibrated centre or the labels' centroid, which the static "
+            f"posture places as the motion does (the trial's: {'moving' if moving else 'fixed'}, centre {centre})"
+        )
+        if why:
+            raise ConfigError(
+                f"reference.zero static (the model posed in the static trial) needs {why}",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.reference.zero",
+            )
 
 
 def _check_calibration(name: str, trial: Mapping[str, Any], file: str | None) -> None:

@@ -316,6 +316,16 @@ def calibrated_shoulder_input(wildcards):
     return []
 
 
+def zero_static_input(wildcards, path):
+    """``path`` (a file, a pattern of the trial or a list) for a trial whose lab's angles are zero
+    in the static posture (reference.zero static), else none."""
+    if config["trials"][wildcards.trial]["reference"].get("zero", "anatomical") != "static":
+        return []
+    if isinstance(path, str):
+        return [path.format(trial=wildcards.trial)]
+    return list(path or [])
+
+
 def benchmark_trial_targets(t):
     """What a benchmark trial contributes: its calibration, truth errors, findings and ablation."""
     targets = [

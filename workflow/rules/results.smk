@@ -384,6 +384,11 @@ rule reference:
     input:
         angles="results/{trial}/angles.tsv",
         reference=lambda w: config["trials"][w.trial]["reference"]["file"],
+        # zero: static poses the model in the static trial (its thorax as the angles' own)
+        model=lambda w: zero_static_input(w, "results/{trial}/model.json"),
+        angles_record=lambda w: zero_static_input(w, "results/{trial}/angles.json"),
+        static=lambda w: zero_static_input(w, config["trials"][w.trial].get("static", {}).get("file")),
+        calibration=lambda w: zero_static_input(w, calibrated_shoulder_input(w)),
     output:
         comparison=report(
             "results/{trial}/reference/comparison.tsv",

@@ -66,10 +66,17 @@ def plot_angles(
 
 
 def plot_reference(
-    ours: pd.DataFrame, ref: pd.DataFrame, comparison: pd.DataFrame, trial: str, source: str
+    ours: pd.DataFrame,
+    ref: pd.DataFrame,
+    comparison: pd.DataFrame,
+    trial: str,
+    source: str,
+    *,
+    zero: str = "anatomical",
 ) -> plt.Figure:
     """armocap's angles (one source) against the lab's, one panel per compared joint, with the
-    correlation, RMS difference and mean offset in each title."""
+    correlation, RMS difference and mean offset in each title; ``zero`` ``static``: armocap's
+    curves are shifted by its angles in the static posture, as the title says."""
     apply_style()
     joints = list(comparison["joint"])
     fig, axes = plt.subplots(1, len(joints), figsize=(3.4 * len(joints), 2.8), squeeze=False)
@@ -84,6 +91,7 @@ def plot_reference(
         ax.set_xlabel("t (s)")
         ax.set_ylabel("deg")
     axes[0, 0].legend(fontsize=7, frameon=False)
-    fig.suptitle(f"{trial}: joint angles against the lab's", fontsize=10)
+    shifted = ", armocap's zero at the static posture" if zero == "static" else ""
+    fig.suptitle(f"{trial}: joint angles against the lab's{shifted}", fontsize=10)
     fig.tight_layout()
     return fig
