@@ -89,6 +89,11 @@ def test_every_fit_and_solve_succeeds_and_the_elbow_matches_the_labs(study: Path
     assert (drinking["marker_fit_rms_mm"] < 6.0).all(), drinking[["trial", "marker_fit_rms_mm"]]
     assert (table["ref_elbow_corr"] >= 0.99).all(), table[["trial", "ref_elbow_corr"]]
     assert (table["ref_elbow_rms_centred_deg"] <= 5.0).all(), table[["trial", "ref_elbow_rms_centred_deg"]]
+    # on the lab's zero (reference.zero: static, the example's): the offset is a few degrees
+    # (-3.1 to +7.4, median |offset| 2.6 at n = 1, 4, 12), no longer the static posture's 17-30 deg
+    offsets = table["ref_elbow_offset_deg"].abs()
+    assert offsets.median() <= 5.0 and (offsets < 10.0).all(), table[["trial", "ref_elbow_offset_deg"]]
+    assert table["ref_elbow_rms_deg"].median() <= 5.0, table[["trial", "ref_elbow_rms_deg"]]
     rates = pd.read_csv(study / "study_rates.tsv", sep="\t")
     row = rates[(rates["objective"] == "min_torque_change") & (rates["rate_n"] == RATE)].iloc[0]
     assert row["trials"] == 8 and row["success"] == 8
@@ -103,3 +108,7 @@ def test_every_fit_and_solve_succeeds_and_the_elbow_matches_the_labs(study: Path
         angles = json.loads((study / trial / "angles.json").read_text())
         assert angles["forward"] == "+y" and not angles["forward_source"]["estimated"]
         assert "acromions" in angles["thorax"]
+        record = json.loads((study / trial / "reference" / "reference.json").read_text())
+        assert (
+            record["zero"]["mode"] == "static" and 10.0 < record["zero"]["angles_deg"]["elbow_flexion"] < 40.0
+        )
