@@ -1,6 +1,11 @@
 # Helpers: config validation and look-ups, wildcard constraints, final targets. No rules here.
+import copy
+import json
+import os
 import re
+import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
@@ -10,13 +15,16 @@ from armocap.config import (
     default_calibration,
     has_wheel,
     merged_cleaning,
+    shoulder_text,
     trial_start,
     validate_config,
 )
 from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash, use_import_cache
+from armocap.pipeline.reporting import CONFIG_FILES_ENV
 from armocap.pipeline.variants import BASE, plan
+from armocap.study import expand_study, subject_calibrations
 from armocap.plots.plan import (
     GRID_FIGURES,
     TRAJECTORY_FIGURES,
@@ -25,20 +33,59 @@ from armocap.plots.plan import (
     trajectory_figure_keys,
 )
 
+
+def stop_on_config_error(exc):
+    """Print a config error once, as one message, and stop: no traceback (the config is wrong,
+    not the code). Raised as a WorkflowError, Snakemake would print it with the Snakefile's
+    line and a traceback fragment."""
+    logger.error(f"invalid configuration: {exc}")
+    sys.exit(1)
+
+
+def used_config_files():
+    """The config files this run's config comes from, in the order they apply: the Snakefile's
+    config/config.yaml (unless --replace-workflow-config drops it for the command line's), each
+    --configfile, and "--config" for values given there. The report's child Snakemake, whose
+    config file is a temporary copy, gets the run's own list from the report job."""
+    if os.environ.get(CONFIG_FILES_ENV):
+        return json.loads(os.environ[CONFIG_FILES_ENV])
+    given = [
+        os.path.relpath(f) if Path(f).is_relative_to(Path.cwd()) else str(f)
+        for f in workflow.overwrite_configfiles
+    ]
+    replaced = workflow.config_settings.replace_workflow_config and workflow.config_settings.overwrite_config
+    own = [] if replaced else [str(f) for f in workflow.configfiles if str(f) not in given]
+    extra = ["--config"] if workflow.config_settings.config else []
+    return [*own, *given, *extra]
+
+
+CONFIG_FILES = used_config_files()
+CONFIG_TEXT = ", ".join(CONFIG_FILES) or "(no config file)"
+
+# the config as the run was given it, before the trial sheet, the subjects and the benchmark set
+# become trials: the report's own Snakemake run (rule report) expands it again, as this one did
+RUN_CONFIG = copy.deepcopy(config)
+
 try:
+    # the trial sheet's rows and the trials' subjects (subjects:) become plain trials first
+    STUDY = expand_study(config, "config/schema.yaml", file=CONFIG_TEXT)
     # the benchmark set's trials (<case>-<method>) join the config's before it is validated
-    BENCHMARK = benchmark_section(
-        config.get("benchmark"), "config/schema.yaml", file="config/config.yaml (with any --configfile)"
-    )
+    BENCHMARK = benchmark_section(config.get("benchmark"), "config/schema.yaml", file=CONFIG_TEXT)
     BENCH_TRIALS = {}
     if BENCHMARK:
         from armocap.synth.study import benchmark_cases, benchmark_trials, case_of
 
         BENCH_TRIALS = benchmark_trials(BENCHMARK)
         config["trials"] = {**(config.get("trials") or {}), **BENCH_TRIALS}
-    validate_config(config, "config/schema.yaml", file="config/config.yaml (with any --configfile)")
+    try:
+        validate_config(config, "config/schema.yaml", file=CONFIG_TEXT)
+    except ConfigError as exc:
+        raise STUDY.locate(exc) from None
+    # subject -> the trial that lends its shared calibration its marker set, and its entry
+    SUBJECT_CALIBRATIONS = subject_calibrations(config, STUDY)
 except ConfigError as exc:
-    raise WorkflowError(f"invalid configuration: {exc}") from None
+    stop_on_config_error(exc)
+SUBJECTS = sorted(SUBJECT_CALIBRATIONS)
 BENCH_CASES = benchmark_cases(BENCHMARK) if BENCHMARK else []
 # a trial's calibration entry when its config names none (then only a method that uses it runs it)
 DEFAULT_CALIBRATION = default_calibration("config/schema.yaml")
@@ -50,11 +97,18 @@ TRIALS = sorted(config["trials"])
 try:
     PLANS = plan(config)
 except ConfigError as exc:
-    raise WorkflowError(f"invalid configuration: {exc}") from None
+    stop_on_config_error(exc)
 for _trial, _plan in PLANS.items():
     for _why in _plan.skipped:
         logger.warning(f"levers: {_why}: skipped for trial '{_trial}'")
 VARIANTS = sorted({v for p in PLANS.values() for v in p.variants})
+if os.environ.get(CONFIG_FILES_ENV):
+    # the report's child (validated above): what the introduction says about the run, for
+    # report/workflow.rst, whose template sees the config only
+    config["report_intro"] = {
+        "config_files": CONFIG_FILES,
+        "shoulders": {t: shoulder_text(config["trials"][t]["shoulder"]) for t in TRIALS},
+    }
 # The one software environment of every rule, for --sdm conda (the default install is pip).
 ARMOCAP_ENV = "../envs/armocap.yaml"
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
@@ -78,6 +132,7 @@ def one_of(names):
 
 wildcard_constraints:
     trial=one_of(TRIALS),
+    subject=one_of(SUBJECTS) if SUBJECTS else "(?!)",
     case=one_of(BENCH_CASES) if BENCH_CASES else "(?!)",
     variant=one_of(VARIANTS) if VARIANTS else "(?!)",
     objective=one_of(GRID_OBJECTIVES),
@@ -218,12 +273,43 @@ def calibration_file(wildcards):
     return [str(path)]
 
 
+def calibration_path(trial):
+    """The trial's calibration.json: its subject's shared one (a trial naming a subject and no
+    calibration entry of its own), else its own."""
+    subject = STUDY.shared.get(trial)
+    if subject is not None:
+        return f"results/subjects/{subject}/calibration.json"
+    return f"results/{trial}/calibration.json"
+
+
+def subject_trial(wildcards):
+    """The trial that lends the subject's calibration its recording, marker set and cleaning."""
+    return SUBJECT_CALIBRATIONS[wildcards.subject]["trial"]
+
+
+def subject_calibration_entry(subject):
+    """The subject's calibration entry as the calibration reads it (a trial entry: the subject's
+    first trial's, its static and calibration the subject's)."""
+    return SUBJECT_CALIBRATIONS[subject]["entry"]
+
+
+def subject_recording(what):
+    """An input function: the recording of the subject's calibration trial (raw, static or the
+    calibration file), checked as the trial's own are."""
+
+    def inputs(wildcards):
+        w = SimpleNamespace(trial=subject_trial(wildcards))
+        return {"raw": raw_file, "static": static_file, "calibration": calibration_file}[what](w)
+
+    return inputs
+
+
 def calibration_input(wildcards):
     """calibration.json for a personalisation that uses it (method functional or optimised), else
     none: the paper's personalisation neither waits for nor reruns with the calibration."""
     if config["trials"][wildcards.trial]["personalise"]["method"] == "landmarks":
         return []
-    return [f"results/{wildcards.trial}/calibration.json"]
+    return [calibration_path(wildcards.trial)]
 
 
 def calibrated_shoulder_input(wildcards):
@@ -231,8 +317,18 @@ def calibrated_shoulder_input(wildcards):
     carries it), else none."""
     shoulder = config["trials"][wildcards.trial]["shoulder"]
     if isinstance(shoulder, dict) and shoulder["centre"] == "calibrated":
-        return [f"results/{wildcards.trial}/calibration.json"]
+        return [calibration_path(wildcards.trial)]
     return []
+
+
+def zero_static_input(wildcards, path):
+    """``path`` (a file, a pattern of the trial or a list) for a trial whose lab's angles are zero
+    in the static posture (reference.zero static), else none."""
+    if config["trials"][wildcards.trial]["reference"].get("zero", "anatomical") != "static":
+        return []
+    if isinstance(path, str):
+        return [path.format(trial=wildcards.trial)]
+    return list(path or [])
 
 
 def benchmark_trial_targets(t):
@@ -293,7 +389,7 @@ def final_targets():
             f"results/{t}/markers_clean.tsv",
             f"results/{t}/sta_distances.tsv",
             f"results/{t}/model.json",
-            *([f"results/{t}/calibration.json"] if needs_calibration(t) else []),
+            *([calibration_path(t)] if needs_calibration(t) else []),
             f"results/{t}/ik.tsv",
             f"results/{t}/checks/mechanics.json",
             *(
@@ -304,6 +400,14 @@ def final_targets():
             *grid_targets(t),
             f"results/{t}/metrics/errors.tsv",
             f"results/{t}/findings.tsv",
+            f"results/{t}/angles.tsv",
+            f"results/{t}/figures/angles.png",
+            *([f"results/{t}/export"] if export_formats(t) else []),
+            *(
+                [f"results/{t}/reference/comparison.tsv", f"results/{t}/figures/reference.png"]
+                if has_reference(t)
+                else []
+            ),
             *([f"results/{t}/figures/animation.html"] if ANIMATION_KEY in grid_keys() else []),
             *(f"results/{t}/figures/{name}.png" for name in CAPTIONS if name not in TRUTH_FIGURES),
         ]
@@ -316,6 +420,8 @@ def final_targets():
         if has_ablation(t):
             targets += [f"results/{t}/ablation/ablation.tsv", f"results/{t}/figures/ablation.png"]
     targets.append("results/summary.tsv")
+    if STUDY_TRIALS:
+        targets += ["results/study.tsv", "results/figures/study.png"]
     return targets + benchmark_targets()
 
 
@@ -483,3 +589,59 @@ def ablation_variants(trial):
 def report_inputs():
     """Everything the report shows: all final targets."""
     return final_targets()
+
+
+def export_formats(trial):
+    """The trial's export formats (trials.<trial>.export.formats; none: no export)."""
+    return list((config["trials"][trial].get("export") or {}).get("formats") or [])
+
+
+def result_sources(trial):
+    """Every result of the trial that angles.tsv holds, with the table it comes from."""
+    sources = {
+        "ik": f"results/{trial}/ik.tsv",
+        "marker_fit": f"results/{trial}/marker_fit/trajectory.tsv",
+    }
+    sources.update({f"baseline/n{n}": f"results/{trial}/baseline/ik_spline.tsv" for n in GRID["rates"]})
+    sources.update(
+        {f"{o}/{i}/n{n}": f"{solve_dir(trial, o, i, n)}/trajectory.tsv" for o, i, n in grid_keys()}
+    )
+    return sources
+
+
+def export_sources(trial):
+    """The results the trial exports (trials.<trial>.export.sources; absent: IK, the marker fit and
+    every solve of the grid; checked when the workflow is parsed)."""
+    known = result_sources(trial)
+    chosen = (config["trials"][trial].get("export") or {}).get("sources")
+    if chosen is None:
+        return [s for s in known if not s.startswith("baseline/")]
+    return list(chosen)
+
+
+def check_exports():
+    """Refuse an export source that is not a result of its trial, naming the field."""
+    for t in TRIALS:
+        known = result_sources(t)
+        chosen = (config["trials"][t].get("export") or {}).get("sources") or []
+        unknown = [s for s in chosen if s not in known]
+        if unknown:
+            stop_on_config_error(
+                ConfigError(
+                    f"{unknown} are not results of this trial; results are ik, marker_fit, "
+                    f"baseline/n<k> and <objective>/<init>/n<k> of the grid (e.g. {next(reversed(known))})",
+                    trial=t,
+                    file=CONFIG_TEXT,
+                    field=f"trials.{t}.export.sources",
+                )
+            )
+
+
+def has_reference(trial):
+    """Whether the trial compares its angles with the lab's (trials.<trial>.reference)."""
+    return bool(config["trials"][trial].get("reference"))
+
+
+# the study's trials: every trial but the benchmark set's (which has its own tables)
+STUDY_TRIALS = [t for t in TRIALS if t not in BENCH_TRIALS]
+check_exports()
