@@ -256,3 +256,12 @@ def test_a_marker_may_not_take_a_reserved_name(files) -> None:
     with pytest.raises(ConfigError) as err:
         configure(entry)
     assert err.value.field == "trials.c.markers.shoulder" and "taken" in str(err.value)
+
+
+def test_a_static_window_outside_the_static_trial_names_static_window(files) -> None:
+    entry = trial_entry(files, static={"file": str(files["static"]), "window": [0.0, 0.5]})  # it lasts 0.15 s
+    trial, settings = configure(entry)
+    with pytest.raises(DataError) as err:
+        clean_trial(trial, settings)
+    assert err.value.field == "static.window", str(err.value)
+    assert "outside the recording" in str(err.value) and str(files["static"]) in str(err.value)

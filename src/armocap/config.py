@@ -201,6 +201,7 @@ def validate_config(
                 field=f"trials.{name}.window",
             )
         _check_angle_keys(name, trial, file)
+        _check_duplicate_labels(name, trial, file)
         shoulder = trial["shoulder"]
         if (
             isinstance(shoulder, Mapping)
@@ -301,6 +302,46 @@ def validate_config(
         _check_lever_markers(name, trial, config, file)
     _check_levers(config, file)
     return config
+
+
+def _label_lists(trial: Mapping[str, Any]) -> list[tuple[str, list[str]]]:
+    """Every list of labels of a trial's entry, with its field: the shoulder labels, each cluster,
+    each calibration segment, the thorax's acromion lists."""
+    out: list[tuple[str, list[str]]] = []
+    shoulder = trial.get("shoulder")
+    if isinstance(shoulder, list):
+        out.append(("shoulder", list(shoulder)))
+    elif isinstance(shoulder, Mapping):
+        out.append(("shoulder.labels", list(shoulder.get("labels") or [])))
+    for body, labels in (trial.get("clusters") or {}).items():
+        out.append((f"clusters.{body}", list(labels)))
+    for body, labels in ((trial.get("calibration") or {}).get("segments") or {}).items():
+        if isinstance(labels, list):
+            out.append((f"calibration.segments.{body}", list(labels)))
+    for side in ("right", "left"):
+        labels = (trial.get("thorax") or {}).get(side)
+        if isinstance(labels, list):
+            out.append((f"thorax.{side}", list(labels)))
+    return out
+
+
+def _check_duplicate_labels(name: str, trial: Mapping[str, Any], file: str | None) -> None:
+    """One label written twice in one list (a shoulder's or a cluster's labels: its centroid and its
+    rigid fit would count that marker twice) is refused naming both places; two model markers of
+    one label are refused by :func:`validate_config` itself."""
+    for where, labels in _label_lists(trial):
+        seen: dict[str, int] = {}
+        for i, label in enumerate(labels):
+            if label in seen:
+                raise ConfigError(
+                    f"label '{label}' is written twice in {where}, as items {seen[label]} and {i}: "
+                    "each marker counts once (a repeated label would weigh it twice in the centroid "
+                    "and the rigid fit)",
+                    trial=name,
+                    file=file,
+                    field=f"trials.{name}.{where}[{i}]",
+                )
+            seen[label] = i
 
 
 THORAX_FORMS = (("IJ", "C7", "PX", "T8"), ("right", "left"))

@@ -190,7 +190,7 @@ def static_pose(
     file = str(trial.static.file)
     rec = recording or read_recording(trial.static.file, trial.static.format, trial=trial.name)
     try:
-        first, last = window_frames(rec.times(), trial.static.window, rec.rate)
+        first, last = window_frames(rec.times(), trial.static.window, rec.rate, field="static.window")
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=file, field="static.window") from None
     frames = slice(first, last + 1)

@@ -58,7 +58,7 @@ def _carried_landmarks(
         entries += [(f"cluster:{body}[{i}]", lab) for i, lab in enumerate(trial.clusters[body])]
     s_resolved, _ = _resolve_labels(srec, trial, entries, file=static.file)
     try:
-        s_first, s_last = window_frames(srec.times(), static.window, srec.rate)
+        s_first, s_last = window_frames(srec.times(), static.window, srec.rate, field="static.window")
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=static.file, field="static.window") from exc
     names = list(s_resolved)
@@ -115,7 +115,7 @@ def static_pose(trial: TrialConfig, record: Mapping[str, Any]) -> dict[str, list
     assert trial.static is not None
     srec = read_recording(trial.static.file, trial.static.format, trial=trial.name)
     try:
-        first, last = window_frames(srec.times(), trial.static.window, srec.rate)
+        first, last = window_frames(srec.times(), trial.static.window, srec.rate, field="static.window")
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=trial.static.file, field="static.window") from exc
     offset = np.asarray(trial.hand_offset, dtype=float)
@@ -137,7 +137,7 @@ def static_shoulder(srec: Recording, trial: TrialConfig, record: Mapping[str, An
     from armocap.preprocess.shoulder import rigid_fit
 
     assert trial.static is not None
-    first, last = window_frames(srec.times(), trial.static.window, srec.rate)
+    first, last = window_frames(srec.times(), trial.static.window, srec.rate, field="static.window")
     found = [match_label(label, srec.labels) for label in trial.shoulder]
     if any(len(f) != 1 for f in found):
         return None

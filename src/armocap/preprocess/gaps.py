@@ -30,13 +30,16 @@ def nan_runs(missing: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), ends.tolist()))
 
 
-def window_frames(times: np.ndarray, window: tuple[float, float], rate: float) -> tuple[int, int]:
+def window_frames(
+    times: np.ndarray, window: tuple[float, float], rate: float, field: str = "window"
+) -> tuple[int, int]:
     """First and last frame index of ``window`` (s from the first sample, both ends included).
 
     Raises
     ------
     ArmocapError
-        If the window is not inside the recording (field ``window``).
+        If the window is not inside the recording (``field``: ``window``, or ``static.window``
+        and ``calibration.window`` for those recordings' windows).
     """
     rel = np.asarray(times, dtype=float) - float(times[0])
     tol = 0.25 / rate
@@ -45,11 +48,11 @@ def window_frames(times: np.ndarray, window: tuple[float, float], rate: float) -
         raise DataError(
             f"window {window[0]:g}-{window[1]:g} s lies outside the recording, which runs 0-{duration:g} s "
             f"from its first sample",
-            field="window",
+            field=field,
         )
     idx = np.flatnonzero((rel >= window[0] - tol) & (rel <= window[1] + tol))
     if idx.size < 2:
-        raise DataError(f"window {window[0]:g}-{window[1]:g} s holds fewer than 2 samples", field="window")
+        raise DataError(f"window {window[0]:g}-{window[1]:g} s holds fewer than 2 samples", field=field)
     return int(idx[0]), int(idx[-1])
 
 
