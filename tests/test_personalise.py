@@ -161,3 +161,22 @@ def test_a_wrong_unit_is_named_before_the_shoulder_motion_it_inflates() -> None:
     with pytest.raises(DataError, match="millimetres declared as metres") as err:
         personalise(clean, trial())
     assert err.value.field == "shoulder, markers.el_in, markers.el_out"
+
+
+def test_a_height_that_does_not_fit_the_arm_is_named(caplog) -> None:
+    """The arm of make_arm_model (upper arm 0.32 m) for subjects of 1.0 m (refused) and 2.2 m (warned)."""
+    import dataclasses
+    import logging
+
+    clean = clean_row_from(make_arm_model())
+    with pytest.raises(DataError) as err:
+        personalise(clean, dataclasses.replace(trial(), height=1.0))
+    assert "subject.height" in err.value.field and "the markers or subject.height are wrong" in str(err.value)
+    with caplog.at_level(logging.WARNING, logger="armocap"):
+        personalise(clean, dataclasses.replace(trial(), height=2.2))
+    text = " ".join(r.getMessage() for r in caplog.records)
+    assert "check subject.height" in text and "Drillis and Contini" in text and "hand's length" in text
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="armocap"):
+        personalise(clean, trial())  # 1.76 m: no warning
+    assert not [r for r in caplog.records if "subject.height" in r.getMessage()]

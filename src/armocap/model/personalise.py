@@ -29,6 +29,7 @@ scaled by the subject's height over de Leva's mean male stature (1.741 m).
 from __future__ import annotations
 
 import dataclasses
+import logging
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -76,6 +77,10 @@ DE_LEVA_MALE: dict[str, SegmentTable] = {
 EXPECTED_LENGTH_RATIO = {"upper_arm": 0.186, "forearm": 0.146}
 """Drillis and Contini (1966): segment length / body height."""
 LENGTH_RATIO_TOLERANCE = 0.45
+log = logging.getLogger(__name__)  # a child of the steps' "armocap" logger: in the rule's log and on stderr
+
+LENGTH_RATIO_WARN = 0.15
+"""A segment length this far (fraction) from its ratio to the height is warned about."""
 """Relative deviation from the expected ratio beyond which a length is called implausible."""
 
 GEOMETRY_FIELDS: dict[str, str] = {
@@ -104,7 +109,24 @@ def segment_inertia(table: SegmentTable, body_mass: float, length: float) -> Seg
 
 
 def _check_plausible(name: str, length: float, height: float, trial: TrialConfig, fields: str) -> None:
+    """Refuse a segment length more than LENGTH_RATIO_TOLERANCE off Drillis and Contini's ratio
+    to the height (naming the markers and ``subject.height``: either can be wrong); warn with the
+    numbers beyond LENGTH_RATIO_WARN (the hand's length is scaled from the height)."""
     expected = EXPECTED_LENGTH_RATIO[name] * height
+    if LENGTH_RATIO_WARN < abs(length / expected - 1.0) <= LENGTH_RATIO_TOLERANCE:
+        log.warning(
+            "trial '%s': the %s is %.3f m in frame 0, %+.0f %% of the %.3f m expected for a subject of "
+            "%g m (Drillis and Contini 1966; more than %.0f %% off): check subject.height, which also "
+            "scales the hand's length (%.3f m) and every segment's inertia",
+            trial.name,
+            name.replace("_", " "),
+            length,
+            100.0 * (length / expected - 1.0),
+            expected,
+            height,
+            100.0 * LENGTH_RATIO_WARN,
+            DE_LEVA_MALE["hand"].length_m * height / DE_LEVA_STATURE,
+        )
     if abs(length / expected - 1.0) > LENGTH_RATIO_TOLERANCE:
         factor = length / expected
         hint = ""
@@ -117,10 +139,12 @@ def _check_plausible(name: str, length: float, height: float, trial: TrialConfig
                 hint = f" This looks like {unit}: check the file's length unit."
         raise DataError(
             f"implausible {name.replace('_', ' ')} length {length:.4g} m in frame 0 for a subject of "
-            f"{height:g} m (expected about {expected:.3f} m, Drillis and Contini 1966).{hint}",
+            f"{height:g} m (expected about {expected:.3f} m, Drillis and Contini 1966; more than "
+            f"{100 * LENGTH_RATIO_TOLERANCE:.0f} % off): "
+            + (hint.strip() if hint else "the markers or subject.height are wrong."),
             trial=trial.name,
             file=str(trial.file),
-            field=fields,
+            field=fields if hint else f"{fields}, subject.height",  # a wrong unit is the file's
         )
 
 
