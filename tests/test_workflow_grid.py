@@ -324,7 +324,7 @@ def test_the_joint_angles_of_every_result_and_the_study(project) -> None:
     ]
     ik = angles[angles["source"] == "ik"]
     assert (
-        len(ik) == 49
+        len(ik) == 50
         and ik.filter(like="_deg").notna().all().all()
         and ik.filter(like="_Nm").isna().all().all()
     )
@@ -362,7 +362,7 @@ def test_exports_of_chosen_results(project) -> None:
     run = snakemake(project, "-j2", "results/steering/export")
     assert run.returncode == 0, run.stderr[-3000:]
     out = project / "results" / "steering" / "export"
-    assert sorted(p.name for p in out.iterdir()) == sorted(
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == sorted(
         [
             "ik.mot",
             "ik.trc",

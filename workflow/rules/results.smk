@@ -313,7 +313,7 @@ rule angles:
         runtime=5,
     params:
         trial="{trial}",
-        trial_config=lambda w: config["trials"][w.trial],
+        trial_config=lambda w: angle_settings(w.trial),
         solves=grid_keys(),
         code=script_code("angles"),
     script:
@@ -462,7 +462,7 @@ rule study:
     params:
         trials=STUDY_TRIALS,
         subjects={t: STUDY.subject_of.get(t, "") for t in STUDY_TRIALS},
-        entries={t: config["trials"][t] for t in STUDY_TRIALS},
+        entries={t: {"side": config["trials"][t].get("side") or "right"} for t in STUDY_TRIALS},
         with_reference=[t for t in STUDY_TRIALS if has_reference(t)],
         truth_solve=["min_torque_change", "linear", min(GRID["rates"])],
         code=script_code("study"),
