@@ -120,7 +120,6 @@ localrules:
     all,
     benchmark,
     summary,
-    study,
     report,
     truth_figure,
     cluster_figure,
@@ -646,11 +645,3 @@ def has_reference(trial):
 # the study's trials: every trial but the benchmark set's (which has its own tables)
 STUDY_TRIALS = [t for t in TRIALS if t not in BENCH_TRIALS]
 check_exports()
-
-
-def angle_settings(trial):
-    """What the angles rule reads of a trial's entry (its params: another key's change, a
-    solver's or a start's, does not rerun it)."""
-    entry = config["trials"][trial]
-    keys = ("file", "format", "vertical", "forward", "side", "thorax")
-    return {k: entry[k] for k in keys if k in entry}

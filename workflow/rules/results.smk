@@ -313,7 +313,12 @@ rule angles:
         runtime=5,
     params:
         trial="{trial}",
-        trial_config=lambda w: angle_settings(w.trial),
+        # the keys the script reads (another key's change, a solver's or a start's, reruns nothing)
+        trial_config=lambda w: {
+            k: v
+            for k, v in config["trials"][w.trial].items()
+            if k in ("file", "format", "vertical", "forward", "side", "thorax")
+        },
         solves=grid_keys(),
         code=script_code("angles"),
     script:
@@ -424,8 +429,6 @@ rule reference:
 
 
 rule study:
-    """The study: one row per trial (marker RMS in mm, solves, errors against the truth, the elbow
-    against the lab's angles) and error against rate across trials (median, IQR)."""
     input:
         ik=expand("results/{trial}/ik.tsv", trial=STUDY_TRIALS),
         marker_fit=expand("results/{trial}/marker_fit/trajectory.tsv", trial=STUDY_TRIALS),
@@ -453,6 +456,9 @@ rule study:
         ),
     log:
         "results/logs/study.log",
+    """The study: one row per trial (marker RMS in mm, solves, errors against the truth, the elbow
+    against the lab's angles) and error against rate across trials (median, IQR)."""
+    localrule: True
     conda:
         ARMOCAP_ENV
     threads: 1
