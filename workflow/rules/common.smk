@@ -120,6 +120,7 @@ localrules:
     all,
     benchmark,
     summary,
+    study,
     report,
     truth_figure,
     cluster_figure,

@@ -458,7 +458,6 @@ rule study:
         "results/logs/study.log",
     """The study: one row per trial (marker RMS in mm, solves, errors against the truth, the elbow
     against the lab's angles) and error against rate across trials (median, IQR)."""
-    localrule: True
     conda:
         ARMOCAP_ENV
     threads: 1
