@@ -429,6 +429,8 @@ rule reference:
 
 
 rule study:
+    """The study: one row per trial (marker RMS in mm, solves, errors against the truth, the elbow
+    against the lab's angles) and error against rate across trials (median, IQR)."""
     input:
         ik=expand("results/{trial}/ik.tsv", trial=STUDY_TRIALS),
         marker_fit=expand("results/{trial}/marker_fit/trajectory.tsv", trial=STUDY_TRIALS),
@@ -456,8 +458,6 @@ rule study:
         ),
     log:
         "results/logs/study.log",
-    """The study: one row per trial (marker RMS in mm, solves, errors against the truth, the elbow
-    against the lab's angles) and error against rate across trials (median, IQR)."""
     conda:
         ARMOCAP_ENV
     threads: 1
