@@ -127,6 +127,43 @@ definitions:
           cutoff_hz: {type: number, exclusiveMinimum: 0}
           order: {type: integer, minimum: 1, maximum: 8}
 properties:
+  trial_sheet:
+    description: >
+      a tab-separated trial sheet, one row per trial (columns: config/trials.schema.yaml), read
+      besides trials; each row becomes trials.<trial> built on trial_defaults. null: no sheet
+    type: [string, "null"]
+  trial_defaults:
+    description: >
+      the part of a trial entry every row of the trial sheet shares (markers, shoulder, vertical,
+      ...); a row's columns override it. Not applied to the trials written under trials
+    type: object
+  side_defaults:
+    description: >
+      per side of the body, a part of a trial entry merged over trial_defaults for the sheet's rows
+      whose side column names it (e.g. the R- or L-prefixed labels)
+    type: object
+    additionalProperties: false
+    properties:
+      right: {type: object}
+      left: {type: object}
+  subjects:
+    description: >
+      subject id -> anthropometry, static trial and calibration shared by the trials that name
+      it (trials.<trial>.subject: <id>); the trials of a subject share one calibration,
+      results/subjects/<subject>/calibration.json. Each entry is checked in full (the trial's
+      forms of subject, static and calibration) before the trials take it
+    type: object
+    propertyNames:
+      pattern: "^[A-Za-z0-9_-]+$"
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      properties:
+        height: {type: number, description: body height (m), as trials.<trial>.subject.height}
+        mass: {type: number, description: body mass (kg), as trials.<trial>.subject.mass}
+        lengths: {type: object, description: as trials.<trial>.subject.lengths}
+        static: {type: object, description: as trials.<trial>.static}
+        calibration: {type: object, description: as trials.<trial>.calibration}
   trials:
     description: one entry per recording; the name becomes results/<name>/
     type: object
@@ -149,11 +186,40 @@ properties:
           type: string
           enum: [optitrack_csv, c3d, trc, vicon_csv]
         window:
-          description: analysed time window [start, end] in s from the first sample, both ends included
-          type: array
+          description: >
+            analysed time window [start, end] in s from the first sample, both ends included; or
+            auto (docs/method.md#movement-onset): the movement's onset to its offset, where a
+            marker's speed crosses a fraction of its peak ({auto: {marker, threshold, smooth,
+            span}} sets them), written to cleaning.json
+          type: [array, string, object]
           items: {type: number, minimum: 0}
           minItems: 2
           maxItems: 2
+          pattern: "^auto$"
+          additionalProperties: false
+          required: [auto]
+          properties:
+            auto:
+              type: [object, "null"]
+              additionalProperties: false
+              properties:
+                marker:
+                  description: a label of the recording (default the trial's hand marker)
+                  type: string
+                  minLength: 1
+                threshold:
+                  description: fraction of the peak speed (UE ADL database 3 %)
+                  type: number
+                  exclusiveMinimum: 0
+                  exclusiveMaximum: 1
+                smooth:
+                  description: Hz, low-pass cut-off of the positions before differencing; null none
+                  type: [number, "null"]
+                  exclusiveMinimum: 0
+                span:
+                  description: whole (first to last frame above) or peak (the peak's sub-movement)
+                  type: string
+                  enum: [whole, peak]
         markers:
           description: >
             the model markers, in order: name -> the motion file's label (short form; the paper's
@@ -468,6 +534,113 @@ properties:
           description: the lab's up axis (gravity points the other way)
           type: string
           enum: ["+x", "-x", "+y", "-y", "+z", "-z"]
+        forward:
+          description: >
+            the lab's forward axis (the subject faces it; docs/method.md#joint-angles), for the
+            joint angles' thorax when the trial names no trunk markers; null: the horizontal lab
+            axis nearest the mean direction from the shoulder to the wrist, written to angles.json
+          type: [string, "null"]
+          enum: ["+x", "-x", "+y", "-y", "+z", "-z", null]
+        side:
+          description: >
+            the recorded arm; a left arm's joint angles and torques are mirrored to the right
+            arm's conventions (Wu et al. 2005; docs/method.md#joint-angles)
+          type: string
+          enum: [right, left]
+        thorax:
+          description: >
+            trunk markers for the joint angles' thorax (docs/method.md#joint-angles): ISB's
+            landmarks IJ, C7, PX, T8 (each a label), or a lab's acromion markers right and left
+            (a label or a list whose centroid is used) with an optional sternum label; absent:
+            the lab's frame from vertical and forward
+          type: object
+          additionalProperties: false
+          properties:
+            IJ: {type: string, minLength: 1}
+            C7: {type: string, minLength: 1}
+            PX: {type: string, minLength: 1}
+            T8: {type: string, minLength: 1}
+            right:
+              type: [string, array]
+              minLength: 1
+              minItems: 1
+              items: {type: string, minLength: 1}
+            left:
+              type: [string, array]
+              minLength: 1
+              minItems: 1
+              items: {type: string, minLength: 1}
+            sternum: {type: string, minLength: 1}
+        reference:
+          description: >
+            the lab's own joint angles to compare with (docs/method.md#the-labs-own-angles): a
+            csv/tsv file with one header row, the columns mapped to armocap's angle names, and
+            how its rows lie on the recording's clock
+          type: object
+          additionalProperties: false
+          required: [file, columns, time]
+          properties:
+            file: {type: string, minLength: 1}
+            format: {type: string, enum: [csv, tsv]}
+            columns:
+              description: armocap angle name (docs/method.md#joint-angles) -> the file's column
+              type: object
+              minProperties: 1
+              additionalProperties: false
+              properties:
+                shoulder_plane_of_elevation: {type: string, minLength: 1}
+                shoulder_elevation: {type: string, minLength: 1}
+                shoulder_axial_rotation: {type: string, minLength: 1}
+                shoulder_flexion: {type: string, minLength: 1}
+                shoulder_abduction: {type: string, minLength: 1}
+                shoulder_rotation: {type: string, minLength: 1}
+                elbow_flexion: {type: string, minLength: 1}
+                forearm_pronation: {type: string, minLength: 1}
+                wrist_flexion: {type: string, minLength: 1}
+                wrist_deviation: {type: string, minLength: 1}
+            time:
+              description: >
+                a time column's name (s); {offset: s} with rate; {onset: label, threshold}, row 0
+                at the label's movement onset; or {match: column, marker: label}, the file's speed
+                column aligned with the label's speed by the lag of best correlation
+              type: [string, object]
+              minLength: 1
+              additionalProperties: false
+              properties:
+                offset: {type: number}
+                onset: {type: string, minLength: 1}
+                threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+                match: {type: string, minLength: 1}
+                marker: {type: string, minLength: 1}
+            rate:
+              description: Hz, the file's rate (default the recording's)
+              type: number
+              exclusiveMinimum: 0
+            zero:
+              description: >
+                the pose where the lab's angles are zero: anatomical (absent; armocap's own zero)
+                or static, the static trial's posture (armocap's angles compared less its own in
+                that posture: the model posed by IK of the static trial's mean markers; needs a
+                static trial and a moving shoulder at the calibrated centre or the centroid)
+              type: string
+              enum: [anatomical, static]
+        export:
+          description: >
+            files to write per result (docs/pipeline.md#exports): OpenSim's .mot (angles) and
+            .sto (torques), a .trc of the model's markers, a .csv of the angle table; for the
+            sources listed (ik, marker_fit, <objective>/<init>/n<k>), all of them when absent
+          type: object
+          additionalProperties: false
+          properties:
+            formats:
+              type: array
+              uniqueItems: true
+              items: {type: string, enum: [mot, sto, trc, csv]}
+              default: []
+            sources:
+              type: array
+              uniqueItems: true
+              items: {type: string, minLength: 1}
         subject:
           type: object
           additionalProperties: false

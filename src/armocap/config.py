@@ -164,6 +164,18 @@ def _describe(error: jsonschema.ValidationError, schema: Mapping[str, Any], file
     return ConfigError(error.message, trial=trial, file=file, field=field_name)
 
 
+def _specific(error: jsonschema.ValidationError) -> jsonschema.ValidationError:
+    """For a value that matches none of a oneOf's forms, the error of the form it comes closest to
+    (a list that is too short, not "not valid under any of the given schemas"), when that form is
+    of the value's own type; else the error itself."""
+    while error.validator in ("oneOf", "anyOf") and error.context:
+        same_type = [e for e in error.context if e.validator != "type" and e.validator != "const"]
+        if not same_type:
+            return error
+        error = jsonschema.exceptions.best_match(same_type)
+    return error
+
+
 def validate_config(
     config: dict[str, Any], schema_path: str | Path, *, file: str | None = None
 ) -> dict[str, Any]:
@@ -178,16 +190,17 @@ def validate_config(
     validator = _validator_with_defaults(schema)
     errors = sorted(validator.iter_errors(config), key=lambda e: (len(list(e.absolute_path)), str(e.path)))
     if errors:
-        raise _describe(errors[0], schema, file)
+        raise _describe(_specific(errors[0]), schema, file)
     for name, trial in config["trials"].items():
         w = trial["window"]
-        if not w[0] < w[1]:
+        if isinstance(w, list) and not w[0] < w[1]:  # auto: found in the data (docs/method.md#movement-onset)
             raise ConfigError(
                 f"the window must run forward, got start {w[0]} s >= end {w[1]} s",
                 trial=name,
                 file=file,
                 field=f"trials.{name}.window",
             )
+        _check_angle_keys(name, trial, file)
         shoulder = trial["shoulder"]
         if (
             isinstance(shoulder, Mapping)
@@ -288,6 +301,66 @@ def validate_config(
         _check_lever_markers(name, trial, config, file)
     _check_levers(config, file)
     return config
+
+
+THORAX_FORMS = (("IJ", "C7", "PX", "T8"), ("right", "left"))
+"""The two forms of trials.<trial>.thorax: ISB's landmarks, or the acromions (and a sternum)."""
+
+REFERENCE_TIME_FORMS = ({"offset"}, {"onset"}, {"onset", "threshold"}, {"match", "marker"})
+"""The object forms of trials.<trial>.reference.time."""
+
+
+def _check_angle_keys(name: str, trial: Mapping[str, Any], file: str | None) -> None:
+    """The combinations the schema cannot say: a thorax of one form, a reference time of one."""
+    thorax = trial.get("thorax")
+    if thorax is not None:
+        keys = set(thorax)
+        isb, acromions = set(THORAX_FORMS[0]), set(THORAX_FORMS[1])
+        if not (keys == isb or acromions <= keys <= acromions | {"sternum"}):
+            raise ConfigError(
+                f"the thorax is ISB's four landmarks {{IJ, C7, PX, T8}} or the acromions {{right, left}} "
+                f"with an optional sternum, got {{{', '.join(sorted(keys))}}}",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.thorax",
+            )
+    reference = trial.get("reference")
+    if reference is not None and isinstance(reference.get("time"), Mapping):
+        keys = set(reference["time"])
+        if keys not in REFERENCE_TIME_FORMS:
+            raise ConfigError(
+                "reference.time is a column's name, {offset: s}, {onset: label, threshold: f} or "
+                f"{{match: column, marker: label}}, got {{{', '.join(sorted(keys))}}}",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.reference.time",
+            )
+        if keys == {"offset"} and reference.get("rate") is None:
+            raise ConfigError(
+                "reference.time {offset: s} needs the file's rate (reference.rate, Hz)",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.reference.rate",
+            )
+    if reference is not None and reference.get("zero") == "static":
+        shoulder = trial.get("shoulder")
+        moving = isinstance(shoulder, Mapping) and shoulder.get("mode") == "moving"
+        centre = shoulder.get("centre") if isinstance(shoulder, Mapping) else "centroid"
+        why = (
+            "a static trial (trials.<trial>.static)"
+            if "static" not in trial
+            else None
+            if moving and centre in ("calibrated", "centroid")
+            else "a moving shoulder at the calibrated centre or the labels' centroid, which the static "
+            f"posture places as the motion does (the trial's: {'moving' if moving else 'fixed'}, centre {centre})"
+        )
+        if why:
+            raise ConfigError(
+                f"reference.zero static (the model posed in the static trial) needs {why}",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.reference.zero",
+            )
 
 
 def _check_calibration(name: str, trial: Mapping[str, Any], file: str | None) -> None:
@@ -471,8 +544,16 @@ def default_calibration(schema_path: str | Path = SCHEMA_PATH) -> dict[str, Any]
 
 
 def load_config(path: str | Path, schema_path: str | Path = SCHEMA_PATH) -> dict[str, Any]:
-    """Read a config file and validate it: every default of the schema filled in."""
-    return validate_config(load_yaml(path), schema_path, file=str(path))
+    """Read a config file and validate it: every default of the schema filled in (its trial sheet
+    and subjects expanded into trials first, :mod:`armocap.study`)."""
+    from armocap.study import expand_study
+
+    config = load_yaml(path)
+    study = expand_study(config, schema_path, file=str(path))
+    try:
+        return validate_config(config, schema_path, file=str(path))
+    except ConfigError as exc:
+        raise study.locate(exc) from None
 
 
 @dataclass(frozen=True)
@@ -768,6 +849,25 @@ def shoulder_labels(entry: Any) -> tuple[str, ...]:
     return tuple(str(x) for x in labels)
 
 
+def shoulder_text(entry: Any) -> str:
+    """A trial's shoulder in words, for the report: fixed or moving, and where its centre comes
+    from (the labels' centroid, a sphere fit or the calibration stage's centre)."""
+    labels = ", ".join(shoulder_labels(entry))
+    spec = entry if isinstance(entry, Mapping) else {}
+    mode, centre = spec.get("mode", "fixed"), spec.get("centre", "centroid")
+    if centre == "sphere_fit" and spec.get("frame", "cluster") == "lab":
+        source = "a sphere fit of the elbow centre about a point fixed in the lab"
+    elif centre == "sphere_fit":
+        source = f"a sphere fit of the elbow centre in the cluster frame of {labels}"
+    elif centre == "calibrated":
+        source = f"the calibration stage's centre, carried by {labels}"
+    else:
+        source = f"the centroid of {labels}"
+    if mode == "moving":
+        return f"moving: it follows {source}, frame by frame"
+    return f"fixed in space: {source}" + (" (the paper's shoulder)" if centre == "centroid" else "")
+
+
 @dataclass(frozen=True)
 class TrialConfig:
     """One trial's settings (the ``trials.<name>`` entry, with defaults filled in).
@@ -829,6 +929,13 @@ class TrialConfig:
             return path if path.is_absolute() else root / path
 
         try:
+            if not isinstance(d["window"], list | tuple):
+                raise ConfigError(
+                    "window auto is found in the recording before the trial is read "
+                    "(armocap.pipeline.windows.resolved_entry)",
+                    trial=name,
+                    field="window",
+                )
             specs = {m: MarkerSpec.of(m, e) for m, e in d["markers"].items()}
             static = d.get("static")
             return cls(
