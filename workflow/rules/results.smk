@@ -313,7 +313,12 @@ rule angles:
         runtime=5,
     params:
         trial="{trial}",
-        trial_config=lambda w: config["trials"][w.trial],
+        # the keys the script reads (another key's change, a solver's or a start's, reruns nothing)
+        trial_config=lambda w: {
+            k: v
+            for k, v in config["trials"][w.trial].items()
+            if k in ("file", "format", "vertical", "forward", "side", "thorax")
+        },
         solves=grid_keys(),
         code=script_code("angles"),
     script:
@@ -462,7 +467,7 @@ rule study:
     params:
         trials=STUDY_TRIALS,
         subjects={t: STUDY.subject_of.get(t, "") for t in STUDY_TRIALS},
-        entries={t: config["trials"][t] for t in STUDY_TRIALS},
+        entries={t: {"side": config["trials"][t].get("side") or "right"} for t in STUDY_TRIALS},
         with_reference=[t for t in STUDY_TRIALS if has_reference(t)],
         truth_solve=["min_torque_change", "linear", min(GRID["rates"])],
         code=script_code("study"),
