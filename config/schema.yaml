@@ -71,6 +71,44 @@ definitions:
         type: number
         exclusiveMinimum: 0
         default: 0.005
+      outliers:
+        description: >
+          outliers in time (config/README.md#outliers-in-time): in every marker, cluster label,
+          carried landmark and the shoulder centre, a sample whose acceleration goes beyond the
+          series' bound max(min_acceleration, factor x its 95th-percentile acceleration) is removed
+          and becomes a gap (filled or refused like any gap); a run of more than max_run removals
+          is a step and is given back; a step faster than max_speed that is not a spike is refused
+        type: object
+        additionalProperties: false
+        properties:
+          enabled:
+            type: boolean
+            default: true
+          factor:
+            description: how many times the series' 95th-percentile acceleration a sample may reach
+            type: number
+            exclusiveMinimum: 0
+            default: 20
+          min_acceleration:
+            description: >
+              m/s^2: no bound below it (about 50 g; the real recordings shipped with the tests reach
+              at most 509 m/s^2, a wand at 200 Hz)
+            type: number
+            exclusiveMinimum: 0
+            default: 500
+          max_run:
+            description: the longest run of consecutive outlier samples that is a spike (samples)
+            type: integer
+            minimum: 1
+            default: 3
+          max_speed:
+            description: >
+              m/s: no step between two samples may be faster (above the release speed of an elite
+              baseball pitch, about 40 m/s, the fastest a hand moves); a faster one is refused
+            type: number
+            exclusiveMinimum: 0
+            default: 50
+        default: {}
       fit_filled:
         description: >
           whether gap-filled samples (the clean table's <marker>_filled = 1) count as measurements
@@ -119,6 +157,15 @@ definitions:
       swap_turn: {type: number, exclusiveMinimum: 0, maximum: 180}
       fit_filled: {type: boolean}
       cluster_max_residual: {type: number, exclusiveMinimum: 0}
+      outliers:
+        type: object
+        additionalProperties: false
+        properties:
+          enabled: {type: boolean}
+          factor: {type: number, exclusiveMinimum: 0}
+          min_acceleration: {type: number, exclusiveMinimum: 0}
+          max_run: {type: integer, minimum: 1}
+          max_speed: {type: number, exclusiveMinimum: 0}
       lowpass:
         type: object
         additionalProperties: false

@@ -57,6 +57,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
         "swap_turn": 135,
         "cluster_max_residual": 0.005,
         "fit_filled": False,
+        "outliers": {"enabled": True, "factor": 20, "min_acceleration": 500, "max_run": 3, "max_speed": 50},
         "lowpass": {"enabled": False, "cutoff_hz": 6.0, "order": 4},
     }
     trial = TrialConfig.from_dict("steering", config["trials"]["steering"], root=ROOT)
@@ -476,11 +477,13 @@ def test_settings_built_from_the_schema_hold_its_defaults() -> None:
     cleaning = CleaningSettings.default()
     expected = _property_defaults("cleaning")
     lowpass = _schema()["definitions"]["cleaning"]["properties"]["lowpass"]["properties"]
+    outliers = _schema()["definitions"]["cleaning"]["properties"]["outliers"]["properties"]
     # fit_filled is no setting of the cleaning itself: the rules of the fits (ik, marker_fit,
     # solve, ik_spline) receive it alone, as a param, from the trial's merged cleaning settings
     assert expected.pop("fit_filled") is False
     assert dataclasses.asdict(cleaning) == {
-        **{k: v for k, v in expected.items() if k != "lowpass"},
+        **{k: v for k, v in expected.items() if k not in ("lowpass", "outliers")},
+        "outliers": {k: v["default"] for k, v in outliers.items()},
         "lowpass": {k: v["default"] for k, v in lowpass.items()},
     }
     solver_props = _schema()["properties"]["solver"]["properties"]

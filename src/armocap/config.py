@@ -607,6 +607,29 @@ class LowpassSettings:
 
 
 @dataclass(frozen=True)
+class OutlierSettings:
+    """Outliers in time (:mod:`armocap.preprocess.outliers`): a sample beyond the series' bound
+    ``max(min_acceleration, factor * q95(|a|))`` (m/s^2) is removed as a gap, a run of more than
+    ``max_run`` removals is a step and given back, no step may be faster than ``max_speed`` (m/s)."""
+
+    enabled: bool
+    factor: float
+    min_acceleration: float
+    max_run: int
+    max_speed: float
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> OutlierSettings:
+        return cls(
+            enabled=bool(d["enabled"]),
+            factor=float(d["factor"]),
+            min_acceleration=float(d["min_acceleration"]),
+            max_run=int(d["max_run"]),
+            max_speed=float(d["max_speed"]),
+        )
+
+
+@dataclass(frozen=True)
 class CleaningSettings:
     """How gaps are handled and whether positions are filtered.
 
@@ -630,6 +653,8 @@ class CleaningSettings:
         landmarks the cluster carries are missing in that frame (a gap).
     lowpass
         Optional zero-lag low-pass filter.
+    outliers
+        The check for outliers in time.
     """
 
     gap_fill: str
@@ -638,6 +663,7 @@ class CleaningSettings:
     swap_turn: float
     cluster_max_residual: float
     lowpass: LowpassSettings
+    outliers: OutlierSettings
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> CleaningSettings:
@@ -652,6 +678,7 @@ class CleaningSettings:
             lowpass=LowpassSettings(
                 enabled=bool(lp["enabled"]), cutoff_hz=float(lp["cutoff_hz"]), order=int(lp["order"])
             ),
+            outliers=OutlierSettings.from_dict(d["outliers"]),
         )
 
     @classmethod

@@ -64,6 +64,7 @@ from armocap.preprocess.labels import (
     _window_times,
     marker_order,
 )
+from armocap.preprocess.outliers import check_series, check_speeds, remove_outliers
 from armocap.preprocess.record import (
     CleaningReport,
     Gap,
@@ -135,12 +136,19 @@ def clean_recording(
     labels = [resolved[name] for name in names]
     positions = rec.positions(labels)
     raw = {name: positions[:, j, :] for j, name in enumerate(names)}
+    outliers = settings.outliers
+    if outliers.enabled:  # spikes become gaps before anything is computed from the labels
+        remove_outliers(raw, names, resolved, times, rec.rate, (first_w, last_w), outliers, report)
     carried_labels: dict[str, str] = {}
     if len(motion) < len(order):  # landmarks of the static trial, carried by their clusters
         landmarks, report.clusters, carried_labels = _carried_landmarks(
             raw, resolved, trial, settings, first_w, last_w
         )
         raw.update(landmarks)
+        if outliers.enabled:
+            remove_outliers(
+                raw, list(landmarks), carried_labels, times, rec.rate, (first_w, last_w), outliers, report
+            )
     # a sphere fit's labels are one rigid cluster: its pose, not each label, is what must be present
     sphere = trial.shoulder_centre in ("sphere_fit", "calibrated")
     for name in [*order, *[f"shoulder[{i}]" for i in range(len(trial.shoulder))]]:
@@ -160,6 +168,19 @@ def clean_recording(
     )
     if events:
         raise _swap_error(events, raw, resolved, times, settings, trial)
+    if outliers.enabled:  # a jump that is no spike and no swap
+        every = [*names, *(m for m in order if m not in names)]
+        check_speeds(
+            raw,
+            every,
+            {**resolved, **carried_labels},
+            times,
+            rec.rate,
+            (first_w, last_w),
+            outliers,
+            trial,
+            lambda m: f"markers.{m}" if m in specs else _entry_field(m),
+        )
     if settings.lowpass.enabled:
         report.lowpass = f"zero-lag Butterworth, order {settings.lowpass.order} (x2 passes), cut-off {settings.lowpass.cutoff_hz:g} Hz"
     sl = slice(first_w, last_w + 1)
@@ -180,6 +201,8 @@ def clean_recording(
     else:
         shoulder_centre = _centroid(series, len(trial.shoulder), sl, trial, report, allow_undefined_shoulder)
         record = {"source": f"centroid of {', '.join(shoulder_labels)}"}
+    if outliers.enabled:
+        shoulder_centre = _centre_outliers(shoulder_centre, window_t, ctx)
     if trial.shoulder_spec is not None:
         report.shoulder = {
             "mode": trial.shoulder_mode,
@@ -204,6 +227,54 @@ def clean_recording(
     for name in order:
         cols[f"{name}_filled"] = filled[name][sl]
     return pd.DataFrame(cols), report
+
+
+def _centre_outliers(centre: np.ndarray, window_t: np.ndarray, ctx: _Pass) -> np.ndarray:
+    """The shoulder centre over the window (n, 3) with its outliers in time filled as gaps; a
+    run at the window's edge, or with gap_fill none, is refused (field ``shoulder``)."""
+    settings, report, trial = ctx.settings, ctx.report, ctx.trial
+    check = check_series(centre, ctx.rate, settings.outliers)
+    if not check.removed:
+        return centre
+    out = centre.copy()
+    out[list(check.removed)] = np.nan
+    for first, last in nan_runs(np.isnan(out).any(axis=1) & ~np.isnan(centre).any(axis=1)):
+        frames = f"frames {ctx.first_w + first}-{ctx.first_w + last}"
+        if first == 0 or last == len(out) - 1 or settings.gap_fill == "none":
+            raise DataError(
+                f"the shoulder centre has an outlier in time at {frames} (t = {window_t[first]:.3f} s: "
+                f"an acceleration beyond {check.bound:.0f} m/s^2, cleaning.outliers) that cannot be "
+                "filled (at the window's edge, or cleaning.gap_fill none); choose another window or "
+                "check the shoulder labels there",
+                trial=trial.name,
+                file=trial.file,
+                field="shoulder",
+            )
+        out[first : last + 1] = _fill_gap(window_t, out, first, last, settings.gap_fill)
+    for frame, peak in zip(check.removed, check.peaks):
+        report.outliers.append(
+            {
+                "marker": "shoulder centre",
+                "label": "shoulder centre",
+                "frame": int(ctx.first_w + frame),
+                "t": float(window_t[frame]),
+                "acceleration_m_s2": float(peak),
+                "bound_m_s2": float(check.bound),
+                "in_window": True,
+            }
+        )
+        _log.warning(
+            "trial %s: %s: the shoulder centre at frame %d (t = %.3f s) is an outlier in time "
+            "(%.0f m/s^2 where its bound is %.0f m/s^2, cleaning.outliers): filled (%s)",
+            trial.name,
+            trial.file,
+            ctx.first_w + frame,
+            window_t[frame],
+            peak,
+            check.bound,
+            settings.gap_fill,
+        )
+    return out
 
 
 def clean_trial(

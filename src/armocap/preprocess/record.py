@@ -47,6 +47,8 @@ class CleaningReport:
     notes: list[str] = field(default_factory=list)
     shoulder: dict[str, Any] | None = None  # the shoulder's object form: mode, centre, a sphere fit
     clusters: dict[str, Any] | None = None  # landmarks carried by technical clusters (static trial)
+    outliers: list[dict[str, Any]] = field(default_factory=list)  # samples removed (outliers in time)
+    outlier_check: dict[str, dict[str, float]] = field(default_factory=dict)  # per series: bound, peaks
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -77,6 +79,8 @@ class CleaningReport:
             "labels": dict(self.labels),
             "swap_check": {pair: dict(v) for pair, v in self.swap_check.items()},
             "notes": list(self.notes),
+            "outliers": [dict(o) for o in self.outliers],
+            "outlier_check": {name: dict(v) for name, v in self.outlier_check.items()},
             # only for the object form of shoulder: the list form's summary is the paper pipeline's
             **({} if self.shoulder is None else {"shoulder": dict(self.shoulder)}),
             **({} if self.clusters is None else {"clusters": dict(self.clusters)}),
@@ -109,6 +113,27 @@ class CleaningReport:
             out.append(
                 f"swap check: largest within-segment distance jump {100 * jump:.2f} % "
                 f"({jump_pair}), largest turn {turn:.1f} degrees ({turn_pair}) per sample"
+            )
+        for o in self.outliers:
+            out.append(
+                f"outlier {o['marker']} ({o['label']}): frame {o['frame']} (t = {o['t']:.3f} s), "
+                f"acceleration {o['acceleration_m_s2']:.0f} m/s^2 against the series' bound "
+                f"{o['bound_m_s2']:.0f} m/s^2: removed, a gap"
+                + ("" if o["in_window"] else " (outside the window)")
+            )
+        if self.outlier_check:
+            name, ratio = max(
+                ((n, v["max_acceleration_m_s2"] / v["bound_m_s2"]) for n, v in self.outlier_check.items()),
+                key=lambda item: item[1],
+            )
+            fast, speed = max(
+                ((n, v["max_speed_window_m_s"]) for n, v in self.outlier_check.items()),
+                key=lambda item: item[1],
+            )
+            out.append(
+                f"outlier check: {len(self.outliers)} sample(s) removed; then the largest acceleration "
+                f"is {100 * ratio:.0f} % of its series' bound ({name}), the fastest step "
+                f"{speed:.2f} m/s ({fast})"
             )
         out.append(f"low-pass: {self.lowpass}")
         if self.shoulder is not None:
