@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import struct
 from pathlib import Path
 
@@ -854,9 +855,13 @@ def test_c3d_header_that_disagrees_with_the_parameter_section_reads_by_the_param
     assert "the header announces 7 points, POINT:USED 6" in notes
     assert f"the header's scale {2 * scale:g}" in notes and f"POINT:SCALE {scale:g}" in notes
     assert len(recording.meta["notes"]) == 4
+    (rate_warning,) = recording.meta["warnings"]  # the rate times every sample: a warning
+    assert rate_warning.startswith("the header's rate 50 Hz disagrees with POINT:RATE 100 Hz: read at 100 Hz")
+    assert "the recording runs 0-0.590 s (60 frames), where the header's rate would give 1.180 s" in rate_warning
     assert all(
         n.endswith("read by the parameter section, as the C3D format prescribes")
         for n in recording.meta["notes"]
+        if n != rate_warning
     )
     assert any(line.startswith("note: the header's frame range 1-1149") for line in describe(recording))
 
@@ -1191,6 +1196,50 @@ def test_c3d_warning_reaches_the_clean_rules_log_and_the_cleaning_summary(tmp_pa
         _, report = clean_trial(trial, CleaningSettings.default())
     assert " WARNING " not in (tmp_path / "clean.log").read_text()
     assert any("disagrees with POINT:FRAMES = 91" in n for n in report.to_dict()["notes"])
+
+
+def test_a_header_rate_that_disagrees_is_a_warning_and_every_error_after_it_names_it(tmp_path):
+    """POINT:RATE 100 Hz, the header's words 11-12 50 Hz: read at 100 Hz (the C3D format's rule,
+    ezc3d's too), a WARNING with both numbers in the clean rule's log; a window that then lies
+    outside the recording is refused with the warning in the same message."""
+    from armocap.config import CleaningSettings
+    from armocap.pipeline.logs import step_log
+    from armocap.preprocess.cleaning import clean_trial
+
+    raw, trial = cleanable_c3d(tmp_path)
+    (tmp_path / "rec.c3d").write_bytes(u.header_words(raw, rate=50.0))
+    with step_log(tmp_path / "clean.log", "clean t1"):
+        clean, _ = clean_trial(trial, CleaningSettings.default())
+    assert len(clean) == 50  # 0.2-0.69 s at 100 Hz
+    (warning,) = [line for line in (tmp_path / "clean.log").read_text().splitlines() if " WARNING " in line]
+    assert "the header's rate 50 Hz disagrees with POINT:RATE 100 Hz: read at 100 Hz" in warning
+    late = dataclasses.replace(trial, window=(0.5, 1.5))  # inside 1.8 s at 50 Hz, not at 100 Hz
+    with pytest.raises(DataError) as caught:
+        clean_trial(late, CleaningSettings.default())
+    message = str(caught.value)
+    assert "window 0.5-1.5 s lies outside the recording" in message
+    assert "reading rec.c3d warned: the header's rate 50 Hz disagrees with POINT:RATE 100 Hz" in message
+    assert message.count("warned") == 1
+
+
+def test_a_c3d_cut_at_a_frame_boundary_is_called_truncated_where_the_window_then_fails(tmp_path):
+    """The data end after 61 of the 91 frames POINT:FRAMES announces: the read succeeds with a
+    warning; the window 0.2-0.69 s then lies beyond the 0.6 s read, and that error says the
+    file may be truncated, with both counts."""
+    from armocap.config import CleaningSettings
+    from armocap.preprocess.cleaning import clean_trial
+
+    raw, trial = cleanable_c3d(tmp_path)
+    frame = 4 * 4 * 9
+    assert (61 * frame) % 512
+    (tmp_path / "rec.c3d").write_bytes(raw[: u.data_start(raw) + 61 * frame])
+    with pytest.raises(DataError) as caught:
+        clean_trial(trial, CleaningSettings.default())
+    message = str(caught.value)
+    assert message.startswith(f"trial 't1', file '{tmp_path / 'rec.c3d'}'")
+    assert "lies outside the recording" in message
+    assert "POINT:FRAMES announces 91 frames" in message and "the data block holds 61" in message
+    assert "truncated exactly at a frame boundary" in message and "the last 30 are missing" in message
 
 
 @pytest.mark.parametrize(

@@ -36,6 +36,7 @@ class ArmocapError(Exception):
         self.trial = trial
         self.file = None if file is None else str(file)
         self.field = field
+        self.noted: tuple[str, ...] = ()  # notes added after the message (with_note)
         super().__init__(self.__str__())
 
     def __str__(self) -> str:
@@ -57,12 +58,20 @@ class ArmocapError(Exception):
         field: str | None = None,
     ) -> ArmocapError:
         """Return a copy of this error with missing context filled in (existing context kept)."""
-        return type(self)(
+        copy = type(self)(
             self.message,
             trial=self.trial if self.trial is not None else trial,
             file=self.file if self.file is not None else file,
             field=self.field if self.field is not None else field,
         )
+        copy.noted = self.noted
+        return copy
+
+    def with_note(self, note: str) -> ArmocapError:
+        """Return a copy of this error with ``note`` after its message (its context kept)."""
+        copy = type(self)(f"{self.message}; {note}", trial=self.trial, file=self.file, field=self.field)
+        copy.noted = (*self.noted, note)
+        return copy
 
 
 class DataError(ArmocapError):

@@ -21,7 +21,7 @@ from armocap.calibration.stage import trunk_shoulder_path
 from armocap.config import TrialConfig
 from armocap.errors import ArmocapError, ConfigError, DataError
 from armocap.io.common import Recording
-from armocap.io.readers import read_recording
+from armocap.io.readers import naming_read_warnings, read_recording
 from armocap.mechanics.dnsm import build_mechanics
 from armocap.mechanics.ik import solve_ik
 from armocap.model.arm import ArmModel, body_point
@@ -190,7 +190,8 @@ def static_pose(
     file = str(trial.static.file)
     rec = recording or read_recording(trial.static.file, trial.static.format, trial=trial.name)
     try:
-        first, last = window_frames(rec.times(), trial.static.window, rec.rate, field="static.window")
+        with naming_read_warnings(rec):
+            first, last = window_frames(rec.times(), trial.static.window, rec.rate, field="static.window")
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=file, field="static.window") from None
     frames = slice(first, last + 1)

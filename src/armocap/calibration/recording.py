@@ -20,7 +20,7 @@ import pandas as pd
 from armocap.calibration.stage import CalibrationData, select_frames
 from armocap.config import CleaningSettings, MarkerSpec, TrialConfig
 from armocap.errors import ArmocapError, DataError
-from armocap.io.readers import read_recording
+from armocap.io.readers import naming_read_warnings, read_recording
 from armocap.io.tables import marker_array, shoulder_path
 from armocap.preprocess.cleaning import _resolve_labels, clean_recording, window_frames
 
@@ -129,8 +129,9 @@ def read_calibration(
         # gaps left open: a filled sample counts as missing here anyway, so a gap of any length
         # only leaves frames out, and a frame without shoulder labels is simply not used
         open_gaps = dataclasses.replace(settings, gap_fill="none")
-        clean, report = clean_recording(rec, ctrial, open_gaps, allow_undefined_shoulder=True)
-        labels = shoulder_labels(trial, file, fmt, window)
+        with naming_read_warnings(rec):
+            clean, report = clean_recording(rec, ctrial, open_gaps, allow_undefined_shoulder=True)
+            labels = shoulder_labels(trial, file, fmt, window)
     except ArmocapError as exc:
         if exc.field and TECH_PREFIX in exc.field:  # name the config's own key
             exc = type(exc)(

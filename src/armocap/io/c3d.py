@@ -416,8 +416,14 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
                 f"{channels} analog channels the other; the file is damaged",
                 field="POINT:SCALE",
             )
-    notes = [f"{text}; read by the parameter section, as the C3D format prescribes" for _, text in differs]
-    warnings = (stopped,) if stopped else ()
+    notes = [
+        f"{text}; read by the parameter section, as the C3D format prescribes"
+        for f, text in differs
+        if f != "POINT:RATE"
+    ]
+    warnings = tuple(
+        _rate_warning(header.rate, rate, n_frames) for f, _ in differs if f == "POINT:RATE" and rate
+    ) + ((stopped,) if stopped else ())
     notes += warnings
     if frames_field == _HEADER_RANGE:
         notes.append(f"POINT:FRAMES is missing or 0: the header's frame range ({n_frames} frames) is read")
@@ -433,6 +439,20 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
         data_start,
         tuple(notes),
         warnings,
+    )
+
+
+def _rate_warning(header_rate: float, rate: float, n_frames: int) -> str:
+    """The warning of a header rate (words 11-12) that disagrees with POINT:RATE: both numbers,
+    the rule followed and what the other reading would give."""
+    other = f"{(n_frames - 1) / header_rate:.3f} s" if header_rate > 0 else "no duration"
+    return (
+        f"the header's rate {header_rate:g} Hz disagrees with POINT:RATE {rate:g} Hz: read at "
+        f"{rate:g} Hz, by POINT:RATE, as the C3D format prescribes and ezc3d does (the parameter "
+        f"times the samples; the header holds a copy that must be identical): the recording runs "
+        f"0-{(n_frames - 1) / rate:.3f} s ({n_frames} frames), where the header's rate would give "
+        f"{other}; if the header is right, the file's POINT:RATE is wrong and every time, speed, "
+        f"gap length and window in s is off by a factor {rate / header_rate if header_rate > 0 else float('nan'):.3g}"
     )
 
 

@@ -27,12 +27,13 @@ the header field, column or marker involved.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from armocap.errors import DataError
+from armocap.errors import ArmocapError, DataError
 from armocap.io.c3d import (
     _read_c3d,
 )
@@ -150,6 +151,22 @@ def read_recording(
         ) from error
     recording.meta["trial"] = trial
     return recording
+
+
+@contextmanager
+def naming_read_warnings(recording: Recording) -> Iterator[None]:
+    """Every :class:`~armocap.errors.ArmocapError` raised inside names what reading
+    ``recording`` warned of (a C3D cut short, a header rate that disagrees with POINT:RATE):
+    a window outside the recording or a gap too long may follow from it, and the message that
+    stops the run must say so."""
+    try:
+        yield
+    except ArmocapError as exc:
+        warnings = recording.meta.get("warnings", [])
+        note = f"reading {Path(recording.path).name} warned: " + "; ".join(warnings)
+        if not warnings or note in exc.noted:
+            raise
+        raise exc.with_note(note) from exc
 
 
 def describe(recording: Recording) -> list[str]:

@@ -13,7 +13,7 @@ import numpy as np
 from armocap.config import VERTICAL_AXES, CleaningSettings, TrialConfig
 from armocap.errors import ArmocapError, DataError
 from armocap.io.common import Recording, match_label
-from armocap.io.readers import read_recording
+from armocap.io.readers import naming_read_warnings, read_recording
 from armocap.preprocess.gaps import (
     _clean_series,
     _Pass,
@@ -58,7 +58,8 @@ def _carried_landmarks(
         entries += [(f"cluster:{body}[{i}]", lab) for i, lab in enumerate(trial.clusters[body])]
     s_resolved, _ = _resolve_labels(srec, trial, entries, file=static.file)
     try:
-        s_first, s_last = window_frames(srec.times(), static.window, srec.rate, field="static.window")
+        with naming_read_warnings(srec):
+            s_first, s_last = window_frames(srec.times(), static.window, srec.rate, field="static.window")
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=static.file, field="static.window") from exc
     names = list(s_resolved)

@@ -34,7 +34,7 @@ import pandas as pd
 from armocap.config import CleaningSettings, TrialConfig
 from armocap.errors import ArmocapError, DataError
 from armocap.io.common import Recording
-from armocap.io.readers import read_recording
+from armocap.io.readers import naming_read_warnings, read_recording
 from armocap.preprocess.centres import (
     _calibrated_shoulder,
     _carried_landmarks,
@@ -283,7 +283,8 @@ def clean_trial(
     """Read the trial's file and clean it; every error names the trial and the file."""
     try:
         rec = read_recording(trial.file, trial.format, trial=trial.name)
-        return clean_recording(rec, trial, settings, calibration=calibration)
+        with naming_read_warnings(rec):
+            return clean_recording(rec, trial, settings, calibration=calibration)
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=trial.file) from exc
 
