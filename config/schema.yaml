@@ -375,6 +375,17 @@ properties:
               type: number
               exclusiveMinimum: 0
               default: 20.0
+            hand_turn:
+              description: >
+                the plausible range of the hand's turn about the circle's axis per degree the
+                marker travels along it (docs/method.md#task-contact): a hand on a rim turns with
+                it (1); a path that only looks like an arc (a reach, a drink) does not. null: no
+                check
+              type: [array, "null"]
+              items: {type: number}
+              minItems: 2
+              maxItems: 2
+              default: [0.5, 1.5]
           default: {}
         personalise:
           description: where the arm's geometry comes from

@@ -29,7 +29,7 @@ from armocap.ocp.guess import projected_guess
 from armocap.ocp.problem import build_problem
 from armocap.ocp.solver import run_solve
 from armocap.preprocess.cleaning import clean_trial
-from armocap.preprocess.task import fit_circle, task_record
+from armocap.preprocess.task import describe, fit_circle, task_record
 from settings_util import ocp_settings, solver_settings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -220,3 +220,69 @@ def test_a_configured_wheel_far_from_the_markers_path_is_refused(shipped) -> Non
     record = task_record(TrialConfig.from_dict("steering", entry, ROOT), clean)
     assert record["source"] == "config (task.wheel)"
     assert record["circle"]["rms_residual_m"] == pytest.approx(c["rms_residual_m"], rel=1e-9)
+
+
+def _hand_on_circle(turn: float, n: int = 60, arc_deg: float = 90.0) -> dict[str, np.ndarray]:
+    """A clean table's hand and wrist markers: the hand point on circle_points' circle, the wrist
+    70 mm from it in the circle's plane, its direction turning ``turn`` times the arc."""
+    x, (centre, axis, _) = circle_points(n, arc_deg, 0.0)
+    e1 = np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(axis, e1)
+    t = np.radians(np.linspace(-30.0, -30.0 + arc_deg, n))
+    phi = np.radians(200.0) + turn * (t - t[0])
+    wrist = x - 0.07 * (np.outer(np.cos(phi), e1) + np.outer(np.sin(phi), e2))
+    cols: dict[str, np.ndarray] = {}
+    for name, pos in (("hand", x), ("wr_th", wrist + 0.02 * axis), ("wr_pi", wrist - 0.02 * axis)):
+        cols.update({f"{name}_{ax}": pos[:, i] for i, ax in enumerate("xyz")})
+    return cols
+
+
+@pytest.mark.parametrize("turn", [1.0, 0.8, 1.3])
+def test_a_hand_that_turns_with_its_circle_is_a_wheel(turn: float) -> None:
+    """The hand-turn ratio is the slope of the wrist-to-hand direction against the hand's angle
+    about the centre, exact (1e-9) for a path with no noise."""
+    cfg = load_config(ROOT / "config" / "config.yaml")
+    entry = {**cfg["trials"]["steering"], "task": {**cfg["trials"]["steering"]["task"], "contact": "wheel"}}
+    trial = TrialConfig.from_dict("steering", entry, ROOT)
+    record = task_record(trial, _hand_on_circle(turn))
+    assert record["hand_turn"]["ratio"] == pytest.approx(turn, abs=1e-9)
+    assert record["hand_turn"]["range"] == [0.5, 1.5]
+
+
+@pytest.mark.parametrize("turn", [0.0, -0.24, 0.3, 2.0])
+def test_a_path_that_only_looks_like_an_arc_is_refused_naming_task(turn: float) -> None:
+    """A hand that moves along an arc without turning with it (a reach, a drink: the UE ADL
+    drinking reach turns -0.24) has no wheel: refused naming trials.<trial>.task, the numbers and
+    the key that widens the range; with task.hand_turn null it passes, unchecked."""
+    cfg = load_config(ROOT / "config" / "config.yaml")
+    entry = {**cfg["trials"]["steering"], "task": {**cfg["trials"]["steering"]["task"], "contact": "wheel"}}
+    trial = TrialConfig.from_dict("steering", entry, ROOT)
+    with pytest.raises(DataError) as err:
+        task_record(trial, _hand_on_circle(turn))
+    assert err.value.field == "trials.steering.task" and err.value.trial == "steering"
+    message = str(err.value)
+    assert f"it turns {turn:.2f} degrees about the circle's axis per degree along it" in message
+    assert "outside task.hand_turn [0.5, 1.5]" in message and "this trial has no wheel" in message
+    entry["task"]["hand_turn"] = None
+    record = task_record(TrialConfig.from_dict("steering", entry, ROOT), _hand_on_circle(turn))
+    assert record["hand_turn"]["ratio"] is None and "null" in record["hand_turn"]["note"]
+
+
+def test_the_shipped_wheel_turns_the_hand_with_it() -> None:
+    cfg = load_config(ROOT / "config" / "config.yaml")
+    trial = TrialConfig.from_dict("steering", cfg["trials"]["steering"], ROOT)
+    clean, _ = clean_trial(trial, CleaningSettings.from_dict(cfg["cleaning"]))
+    record = task_record(trial, clean)
+    assert 0.95 < record["hand_turn"]["ratio"] < 1.05  # 1.017: the wrist flexes a little
+    assert "the hand turns 1.02 degrees about the axis per degree" in describe(record)
+
+
+def test_a_backwards_hand_turn_range_is_a_config_error() -> None:
+    from armocap.config import SCHEMA_PATH, load_yaml, validate_config
+    from armocap.errors import ConfigError
+
+    cfg = load_yaml(ROOT / "config" / "config.yaml")
+    cfg["trials"]["steering"]["task"] = {"contact": "wheel", "hand_turn": [1.5, 0.5]}
+    with pytest.raises(ConfigError, match=r"task.hand_turn \[1.5, 0.5\] is no range") as err:
+        validate_config(cfg, SCHEMA_PATH)
+    assert err.value.field == "trials.steering.task.hand_turn"

@@ -202,6 +202,14 @@ def validate_config(
             )
         _check_angle_keys(name, trial, file)
         _check_duplicate_labels(name, trial, file)
+        turn = (trial.get("task") or {}).get("hand_turn")
+        if turn is not None and not turn[0] < turn[1]:
+            raise ConfigError(
+                f"task.hand_turn [{turn[0]:g}, {turn[1]:g}] is no range: the first number must be the smaller",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.task.hand_turn",
+            )
         shoulder = trial["shoulder"]
         if (
             isinstance(shoulder, Mapping)
@@ -743,6 +751,9 @@ class TaskSpec:
         fit``, or no wheel given with contact wheel).
     max_residual, min_arc_deg
         The circle fit's bounds (m, degrees).
+    hand_turn
+        (low, high): the plausible hand turn about the circle's axis per degree of arc, or None
+        for no check.
     """
 
     contact: str
@@ -750,6 +761,7 @@ class TaskSpec:
     wheel: tuple[tuple[float, ...], tuple[float, ...], float] | None
     max_residual: float
     min_arc_deg: float
+    hand_turn: tuple[float, float] | None
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> TaskSpec:
@@ -766,7 +778,16 @@ class TaskSpec:
             wheel=wheel,
             max_residual=float(d["max_residual"]),
             min_arc_deg=float(d["min_arc_deg"]),
+            hand_turn=_hand_turn(d["hand_turn"]),
         )
+
+
+def _hand_turn(value: Any) -> tuple[float, float] | None:
+    """``task.hand_turn`` as (low, high), None for no check (low < high: :func:`validate_config`)."""
+    if value is None:
+        return None
+    low, high = (float(v) for v in value)
+    return low, high
 
 
 @dataclass(frozen=True)

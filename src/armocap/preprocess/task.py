@@ -228,6 +228,85 @@ def fit_circle(
     return Circle(centre, normal, float(radius), rms, float(dist.max()), out, arc, len(x))
 
 
+WRIST_MARKERS = ("wr_th", "wr_pi")
+"""The markers whose midpoint is the hand segment's proximal end in the hand-turn check."""
+
+MIN_HAND_LEVER = 0.02
+"""m: the shortest median length of the wrist-to-marker vector in the circle's plane for which
+the hand's turn about the axis is measured (a hand held along the axis turns unseen)."""
+
+
+def hand_turn(circle: Circle, path: np.ndarray, wrist: np.ndarray) -> float | None:
+    """How far the hand turns about the circle's axis per unit of angle the marker travels along
+    the circle: the least-squares slope of the angle of the wrist-to-marker vector in the
+    circle's plane against the marker's own angle about the centre (both unwrapped).
+
+    A hand on a rim turns with it, whether it grips or slides (its palm stays on the rim): about
+    1 (0.96-1.08 on the benchmark set's trials).  A path that only looks like an arc, a reach or
+    a drink, leaves the hand's orientation behind (-0.24 to 0.27 on the UE ADL reaches).  None
+    where it cannot be measured: fewer than :data:`MIN_POINTS` frames with both points, or the
+    wrist-to-marker vector shorter than :data:`MIN_HAND_LEVER` in the plane.
+    """
+    ok = np.isfinite(path).all(axis=1) & np.isfinite(wrist).all(axis=1)
+    x, w = path[ok], wrist[ok]
+    if len(x) < MIN_POINTS:
+        return None
+    n = circle.axis
+    e1 = np.linalg.svd(np.eye(3) - np.outer(n, n))[0][:, 0]
+    e2 = np.cross(n, e1)
+
+    def in_plane(v: np.ndarray) -> np.ndarray:
+        return np.column_stack([v @ e1, v @ e2])
+
+    lever = in_plane(x - w)
+    if not np.median(np.linalg.norm(lever, axis=1)) >= MIN_HAND_LEVER:
+        return None
+    along = in_plane(x - circle.centre)
+    theta = np.unwrap(np.arctan2(along[:, 1], along[:, 0]))
+    phi = np.unwrap(np.arctan2(lever[:, 1], lever[:, 0]))
+    dt, dp = theta - theta.mean(), phi - phi.mean()
+    return float(dt @ dp / (dt @ dt)) if dt @ dt > 0 else None
+
+
+def _check_hand_turn(
+    trial: Any, circle: Circle, path: np.ndarray, clean: Mapping[str, Any]
+) -> dict[str, Any]:
+    """The hand-turn record of ``task.json`` (``hand_turn``); a turn outside ``task.hand_turn``
+    is a DataError naming ``trials.<trial>.task``."""
+    task = trial.task
+    if task.hand_turn is None:
+        return {"ratio": None, "range": None, "note": "not checked (task.hand_turn null)"}
+    try:
+        wrist = 0.5 * sum(
+            np.column_stack([np.asarray(clean[f"{m}_{ax}"], dtype=float) for ax in "xyz"])
+            for m in WRIST_MARKERS
+        )
+    except KeyError:
+        return {"ratio": None, "range": list(task.hand_turn), "note": "not measured: no wr_th and wr_pi"}
+    ratio = hand_turn(circle, path, wrist)
+    if ratio is None:
+        return {
+            "ratio": None,
+            "range": list(task.hand_turn),
+            "note": "not measured: the hand lies along the circle's axis, or too few frames",
+        }
+    low, high = task.hand_turn
+    if not low <= ratio <= high:
+        raise DataError(
+            f"the {task.marker} marker's path lies on a circle (radius {1000 * circle.radius:.1f} mm, "
+            f"arc {circle.arc_deg:.0f} degrees, {1000 * circle.rms_residual:.1f} mm RMS) but the hand "
+            f"does not turn with it: it turns {ratio:.2f} degrees about the circle's axis per degree "
+            f"along it, outside task.hand_turn [{low:g}, {high:g}] (a hand on a rim turns with it, "
+            f"about 1): the path only looks like an arc; this trial has no wheel. Leave task out "
+            f"(or contact none), or, for a wheel the hand turns on in its own way, widen "
+            f"task.hand_turn or set it null",
+            trial=trial.name,
+            file=str(trial.file),
+            field=f"trials.{trial.name}.task",
+        )
+    return {"ratio": ratio, "range": [low, high]}
+
+
 def task_record(trial: Any, clean: Mapping[str, Any]) -> dict[str, Any] | None:
     """The trial's wheel (``task.json``'s ``task``), None for a trial without one.
 
@@ -268,7 +347,14 @@ def task_record(trial: Any, clean: Mapping[str, Any]) -> dict[str, Any] | None:
             path, max_residual=task.max_residual, min_arc_deg=task.min_arc_deg, context=context
         )
         source = f"a circle fit of {task.marker}'s path over the window"
-    return {"contact": task.contact, "marker": task.marker, "source": source, "circle": circle.to_dict()}
+    turn = _check_hand_turn(trial, circle, path, clean)
+    return {
+        "contact": task.contact,
+        "marker": task.marker,
+        "source": source,
+        "circle": circle.to_dict(),
+        "hand_turn": turn,
+    }
 
 
 def describe(record: Mapping[str, Any]) -> str:
@@ -278,4 +364,13 @@ def describe(record: Mapping[str, Any]) -> str:
         f"task: {record['marker']} on a circle ({record['source']}): radius {1000 * c['radius_m']:.1f} mm, "
         f"the path {1000 * c['rms_residual_m']:.2f} mm RMS from it (largest {1000 * c['max_residual_m']:.2f} "
         f"mm), arc {c['arc_deg']:.1f} degrees; contact in the trial's own grid: {record['contact']}"
+        + _turn_text(record.get("hand_turn"))
     )
+
+
+def _turn_text(turn: Mapping[str, Any] | None) -> str:
+    if not turn:
+        return ""
+    if turn["ratio"] is None:
+        return f"; hand turn {turn['note']}"
+    return f"; the hand turns {turn['ratio']:.2f} degrees about the axis per degree along the circle"
