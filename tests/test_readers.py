@@ -857,7 +857,9 @@ def test_c3d_header_that_disagrees_with_the_parameter_section_reads_by_the_param
     assert len(recording.meta["notes"]) == 4
     (rate_warning,) = recording.meta["warnings"]  # the rate times every sample: a warning
     assert rate_warning.startswith("the header's rate 50 Hz disagrees with POINT:RATE 100 Hz: read at 100 Hz")
-    assert "the recording runs 0-0.590 s (60 frames), where the header's rate would give 1.180 s" in rate_warning
+    assert (
+        "the recording runs 0-0.590 s (60 frames), where the header's rate would give 1.180 s" in rate_warning
+    )
     assert all(
         n.endswith("read by the parameter section, as the C3D format prescribes")
         for n in recording.meta["notes"]

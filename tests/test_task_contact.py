@@ -225,7 +225,7 @@ def test_a_configured_wheel_far_from_the_markers_path_is_refused(shipped) -> Non
 def _hand_on_circle(turn: float, n: int = 60, arc_deg: float = 90.0) -> dict[str, np.ndarray]:
     """A clean table's hand and wrist markers: the hand point on circle_points' circle, the wrist
     70 mm from it in the circle's plane, its direction turning ``turn`` times the arc."""
-    x, (centre, axis, _) = circle_points(n, arc_deg, 0.0)
+    x, (_, axis, _) = circle_points(n, arc_deg, 0.0)
     e1 = np.array([1.0, 0.0, 0.0])
     e2 = np.cross(axis, e1)
     t = np.radians(np.linspace(-30.0, -30.0 + arc_deg, n))
@@ -286,3 +286,36 @@ def test_a_backwards_hand_turn_range_is_a_config_error() -> None:
     with pytest.raises(ConfigError, match=r"task.hand_turn \[1.5, 0.5\] is no range") as err:
         validate_config(cfg, SCHEMA_PATH)
     assert err.value.field == "trials.steering.task.hand_turn"
+
+
+def test_the_ue_adl_drinking_reach_has_no_wheel() -> None:
+    """Issue 29's case: the UE ADL drinking reach (ADL001, window 0.6-1.4 s) lies 2.4 mm RMS from
+    a circle of 55.8 mm radius over 138 degrees, which the circle fit alone accepts; its hand
+    does not turn with that circle, and the task is refused naming trials.<trial>.task."""
+    import yaml
+
+    from armocap.config import SCHEMA_PATH, validate_config
+    from workflow_util import REALDATA, real_recordings
+
+    data = REALDATA / "ue_adldatabase"
+    real_recordings(data / "ADL001DR1.csv", data / "ADL001_static.csv")
+    cfg = yaml.safe_load((ROOT / "config" / "examples" / "ue_adl_drinking.yaml").read_text())
+    entry = cfg["trials"]["ue_adl_drinking"]
+    entry["file"], entry["static"]["file"] = str(data / "ADL001DR1.csv"), str(data / "ADL001_static.csv")
+    entry.pop("calibration", None)
+    entry["personalise"] = {"from": "static"}
+    entry["shoulder"] = (
+        {**entry["shoulder"], "centre": "centroid"}
+        if isinstance(entry["shoulder"], dict)
+        else entry["shoulder"]
+    )
+    entry["task"] = {"contact": "wheel"}
+    done = validate_config(cfg, SCHEMA_PATH)
+    trial = TrialConfig.from_dict("ue_adl_drinking", done["trials"]["ue_adl_drinking"], ROOT)
+    clean, _ = clean_trial(trial, CleaningSettings.from_dict(done["cleaning"]))
+    with pytest.raises(DataError) as err:
+        task_record(trial, clean)
+    assert err.value.field == "trials.ue_adl_drinking.task"
+    message = str(err.value)
+    assert "radius 55.8 mm, arc 138 degrees, 2.4 mm RMS" in message
+    assert "it turns -0.24 degrees about the circle's axis per degree along it" in message
