@@ -183,11 +183,12 @@ def _check_static_vertical(
     if not up_shoulder > up_elbow:
         raise DataError(
             f"in the static trial the shoulder labels lie {1000 * (up_elbow - up_shoulder):.0f} mm below "
-            f"the elbow along the trial's up axis {trial.vertical}: the static trial is probably exported "
-            "with another lab axis than the motion trial (e.g. Y up against Z up); export both alike",
+            f"the elbow along the trial's up axis {trial.vertical}: either vertical is not the lab's up "
+            "axis (then set it to the axis that is), or the static trial is exported with another lab "
+            "axis than the motion trial (e.g. Y up against Z up; then export both alike)",
             trial=trial.name,
             file=trial.static.file if trial.static else None,
-            field="static.file",
+            field=f"trials.{trial.name}.vertical, static.file",
         )
 
 

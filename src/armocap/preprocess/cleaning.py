@@ -77,6 +77,7 @@ from armocap.preprocess.swaps import (
     check_marker_swaps,
     segment_pairs,
 )
+from armocap.preprocess.vertical import check_vertical
 
 _log = logging.getLogger(__name__)  # under 'armocap': the step's log (armocap.pipeline.logs)
 
@@ -213,6 +214,10 @@ def clean_recording(
     if trial.static is not None:  # the static trial's mean pose, for personalise.from: static
         report.clusters = report.clusters or {"static": {"file": str(trial.static.file)}}
         report.clusters["static"]["pose"] = static_pose(trial, record)
+    if not allow_undefined_shoulder and "el_in" in series and "el_out" in series:
+        report.vertical = check_vertical(
+            shoulder_centre, 0.5 * (series["el_in"][sl] + series["el_out"][sl]), trial
+        )
     report.shoulder_spread_m = float(
         np.linalg.norm(shoulder_centre - shoulder_centre.mean(axis=0), axis=1).max()
     )

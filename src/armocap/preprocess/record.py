@@ -49,6 +49,7 @@ class CleaningReport:
     clusters: dict[str, Any] | None = None  # landmarks carried by technical clusters (static trial)
     outliers: list[dict[str, Any]] = field(default_factory=list)  # samples removed (outliers in time)
     outlier_check: dict[str, dict[str, float]] = field(default_factory=dict)  # per series: bound, peaks
+    vertical: dict[str, Any] = field(default_factory=dict)  # the up axis against the posture
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -81,6 +82,7 @@ class CleaningReport:
             "notes": list(self.notes),
             "outliers": [dict(o) for o in self.outliers],
             "outlier_check": {name: dict(v) for name, v in self.outlier_check.items()},
+            "vertical": dict(self.vertical),
             # only for the object form of shoulder: the list form's summary is the paper pipeline's
             **({} if self.shoulder is None else {"shoulder": dict(self.shoulder)}),
             **({} if self.clusters is None else {"clusters": dict(self.clusters)}),
@@ -134,6 +136,13 @@ class CleaningReport:
                 f"outlier check: {len(self.outliers)} sample(s) removed; then the largest acceleration "
                 f"is {100 * ratio:.0f} % of its series' bound ({name}), the fastest step "
                 f"{speed:.2f} m/s ({fast})"
+            )
+        v = self.vertical
+        if "shoulder_above_elbow_fraction" in v:
+            out.append(
+                f"vertical {v['axis']}: the shoulder above the elbow in "
+                f"{100 * v['shoulder_above_elbow_fraction']:.0f} % of the window's frames"
+                + (f"; {v['suggested']} fits the posture better (a warning)" if "suggested" in v else "")
             )
         out.append(f"low-pass: {self.lowpass}")
         if self.shoulder is not None:
