@@ -74,7 +74,11 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
             "did you mean 'window'",
         ),
         (lambda c: c["trials"]["steering"].update(format="vicon"), "trials.steering.format", "is not one of"),
-        (lambda c: c["trials"]["steering"].update(window=[0.5]), "trials.steering.window", "too short"),
+        (
+            lambda c: c["trials"]["steering"].update(window=[0.5]),
+            "trials.steering.window",
+            "1 item (0.5); at least 2 needed",
+        ),
         (
             lambda c: c["trials"]["steering"].update(window=[0.5, 0.2]),
             "trials.steering.window",
@@ -99,9 +103,13 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
         (
             lambda c: c["trials"]["steering"].update(hand_offset=[0, 0]),
             "trials.steering.hand_offset",
-            "too short",
+            "2 items (0, 0); at least 3 needed",
         ),
-        (lambda c: c["trials"]["steering"].update(shoulder=[]), "trials.steering.shoulder", "non-empty"),
+        (
+            lambda c: c["trials"]["steering"].update(shoulder=[]),
+            "trials.steering.shoulder",
+            "0 items (none); at least 1 needed",
+        ),
         (lambda c: c["cleaning"].update(gap_fill="spline"), "cleaning.gap_fill", "is not one of"),
         (lambda c: c["cleaning"].update(max_gap=0), "cleaning.max_gap", "less than or equal"),
         (lambda c: c.update(cleanin={}), "cleanin", "did you mean 'cleaning'"),
@@ -375,11 +383,11 @@ def test_unknown_key_at_every_level_gives_the_closest_valid_key(config: dict, pa
         (lambda c: c["solver"].update(name="ipot"), "solver.name", "did you mean 'ipopt'"),
         (lambda c: c["grid"].update(rates=[0, 1, 2]), "grid.rates.0", "less than the minimum of 1"),
         (lambda c: c["grid"].update(rates=[1, 1]), "grid.rates", "non-unique"),
-        (lambda c: c["grid"].update(rates=[]), "grid.rates", "should be non-empty"),
+        (lambda c: c["grid"].update(rates=[]), "grid.rates", "0 items (none); at least 1 needed (every n-th"),
         (
             lambda c: c["trials"]["steering"].update(window=[-0.1, 0.5]),
             "trials.steering.window.0",
-            "less than the minimum of 0",
+            "less than the minimum of 0 (analysed time window [start, end] in s",
         ),
         (lambda c: c["cleaning"].update(swap_turn=270), "cleaning.swap_turn", "maximum of 180"),
         (lambda c: c["cleaning"].update(swap_jump=0), "cleaning.swap_jump", "less than or equal"),

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import bz2
 import dataclasses
+import gzip
+import lzma
 import struct
 from pathlib import Path
 
@@ -641,6 +644,15 @@ def test_vicon_nexus_csv_bad_input(tmp_path):
         match="not a length",
         fmt="vicon_csv",
     )
+    mixed = lines[4].split(",")
+    mixed[5] = "m"  # the second marker's X in metres, the rest in millimetres
+    error = expect_error(
+        save(tmp_path / "mixed.csv", [*lines[:4], ",".join(mixed), *lines[5:]]),
+        "units (Subject:el_out X)",
+        match="gives 'mm' under the first coordinate but 'm' under Subject:el_out X (column 6)",
+        fmt="vicon_csv",
+    )
+    assert "line 5" in str(error)
     expect_error(
         save(tmp_path / "devices.csv", ["Devices", *lines[1:]]),
         "Trajectories",
@@ -660,6 +672,29 @@ def test_vicon_nexus_csv_bad_input(tmp_path):
     expect_error(save(tmp_path / "text.csv", text), "Subject:el_out", match="'12;5'", fmt="vicon_csv")
     write_optitrack_csv(tmp_path / "motive.csv", t, positions, rate=RATE)
     expect_error(tmp_path / "motive.csv", "format", match="Motive CSV export, not a Vicon", fmt="vicon_csv")
+
+
+@pytest.mark.parametrize(
+    ("compress", "words"),
+    [
+        (lambda raw: gzip.compress(raw, mtime=0), "a gzip archive: decompress it first"),
+        (lambda raw: bz2.compress(raw), "a bzip2 archive"),
+        (lambda raw: lzma.compress(raw), "an xz archive"),
+    ],
+)
+def test_a_compressed_c3d_under_a_c3d_name_says_what_it_is(tmp_path, compress, words):
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    (tmp_path / "packed.c3d").write_bytes(compress(raw))
+    expect_error(tmp_path / "packed.c3d", "C3D header", match=f"not a C3D file: the file is {words}")
+
+
+def test_a_zipped_c3d_under_a_c3d_name_says_what_it_is(tmp_path):
+    import zipfile
+
+    raw = c3d_of_trajectory(tmp_path, "good.c3d")
+    with zipfile.ZipFile(tmp_path / "packed.c3d", "w") as z:
+        z.writestr("good.c3d", raw)
+    expect_error(tmp_path / "packed.c3d", "C3D header", match="the file is a ZIP archive")
 
 
 def test_two_subjects_in_one_vicon_file_make_a_label_ambiguous(tmp_path):

@@ -97,8 +97,21 @@ def test_bad_input_stops_with_a_named_error_and_no_output(tmp_path, edit, words)
     out = run.stdout + run.stderr
     for w in words:
         assert w in out, (w, out[-3000:])
+    # the one-line message once (in the failed job's log tail, or as the config error), with no
+    # Python traceback and no Snakemake wrapper around it
+    assert out.count(words[-1]) == 1, out[-3000:]
+    assert "Traceback" not in out and "InputFunctionException" not in out, out[-3000:]
     produced = [p for p in result_files(project) if "/logs/" not in str(p) and "/benchmarks/" not in str(p)]
     assert produced == [], produced
+
+
+def test_verbose_adds_the_traceback_of_an_input_error(tmp_path) -> None:
+    project = scratch_project(tmp_path / "p")
+    edit_config(project, lambda c: c["trials"]["steering"]["markers"].update(el_tip="RElbowTp"))
+    run = snakemake(project, "-j1", "--verbose", "results/steering/markers_clean.tsv")
+    assert run.returncode != 0
+    out = run.stdout + run.stderr
+    assert "closest match: 'RElbowTip'" in out and "Traceback (most recent call last)" in out
 
 
 def _shipped():

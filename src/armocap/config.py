@@ -161,7 +161,36 @@ def _describe(error: jsonschema.ValidationError, schema: Mapping[str, Any], file
             file=file,
             field=field_name,
         )
+    if error.validator in ("minItems", "maxItems") and isinstance(error.instance, list):
+        n, limit = len(error.instance), error.validator_value
+        bound = "at least" if error.validator == "minItems" else "at most"
+        shown = ", ".join(map(str, error.instance)) or "none"
+        return ConfigError(
+            f"{n} item{'s' if n != 1 else ''} ({shown}); {bound} {limit} needed" + _meaning(error, schema),
+            trial=trial,
+            file=file,
+            field=field_name,
+        )
+    if error.validator in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum"):
+        return ConfigError(error.message + _meaning(error, schema), trial=trial, file=file, field=field_name)
     return ConfigError(error.message, trial=trial, file=file, field=field_name)
+
+
+def _meaning(error: jsonschema.ValidationError, schema: Mapping[str, Any]) -> str:
+    """' (<description>)' of the nearest schema node above the failing value that describes it
+    (its unit, its meaning), or '': a bound is read with its unit."""
+    node: Any = schema
+    text = None
+    for key in error.absolute_schema_path:
+        if isinstance(node, Mapping) and "$ref" in node and key not in node:
+            node = schema["definitions"][str(node["$ref"]).rsplit("/", 1)[-1]]
+        try:
+            node = node[key]
+        except (KeyError, IndexError, TypeError):
+            break
+        if isinstance(node, Mapping) and node.get("description"):
+            text = node["description"]
+    return f" ({' '.join(str(text).split())})" if text else ""
 
 
 def _specific(error: jsonschema.ValidationError) -> jsonschema.ValidationError:

@@ -22,6 +22,7 @@ from armocap.config import (
 from armocap.errors import ConfigError
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash, use_import_cache
+from armocap.pipeline.logs import TRACEBACK_ENV
 from armocap.pipeline.reporting import CONFIG_FILES_ENV
 from armocap.pipeline.variants import BASE, plan
 from armocap.study import expand_study, subject_calibrations
@@ -59,6 +60,40 @@ def used_config_files():
     return [*own, *given, *extra]
 
 
+INPUT_FILES = (
+    (("file",), "the recording"),
+    (("static", "file"), "the static trial"),
+    (("calibration", "file"), "the calibration recording"),
+    (("reference", "file"), "the reference angles"),
+)
+
+
+def check_input_files(config, bench_data):
+    """Every file a trial names exists (or is written by the pipeline: a benchmark case's, in
+    ``bench_data``): a missing one stops the run before any job, as one line naming the trial,
+    file and field."""
+    bench = Path(bench_data) if bench_data else None
+    for name, trial in config["trials"].items():
+        for keys, what in INPUT_FILES:
+            node = trial
+            for key in keys:
+                node = node.get(key) if isinstance(node, dict) else None
+            if not node:
+                continue
+            path = Path(node)
+            if not path.exists() and not (bench is not None and path.parent == bench):
+                raise ConfigError(
+                    f"{what} does not exist (paths are relative to the project root)",
+                    trial=name,
+                    file=str(path),
+                    field=f"trials.{name}.{'.'.join(keys)}",
+                )
+
+
+# an input error's traceback under --verbose (armocap.pipeline.logs): the jobs inherit the variable
+if workflow.output_settings.verbose:
+    os.environ.setdefault(TRACEBACK_ENV, "1")
+
 CONFIG_FILES = used_config_files()
 CONFIG_TEXT = ", ".join(CONFIG_FILES) or "(no config file)"
 
@@ -79,6 +114,7 @@ try:
         config["trials"] = {**(config.get("trials") or {}), **BENCH_TRIALS}
     try:
         validate_config(config, "config/schema.yaml", file=CONFIG_TEXT)
+        check_input_files(config, BENCHMARK["data"] if BENCHMARK else None)
     except ConfigError as exc:
         raise STUDY.locate(exc) from None
     # subject -> the trial that lends its shared calibration its marker set, and its entry

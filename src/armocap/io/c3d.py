@@ -249,12 +249,13 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
     if size < 2 * _BLOCK:
         raise DataError(
             f"the file has {size} bytes, fewer than a C3D header and one parameter "
-            f"block (1024); truncated or not a C3D file",
+            f"block (1024); truncated or not a C3D file" + _what_it_is(raw),
             field="C3D header",
         )
     if raw[1] != 0x50:
         raise DataError(
-            f"byte 2 of the header is {raw[1]}, not the C3D key 80 (0x50); not a C3D file", field="C3D header"
+            f"byte 2 of the header is {raw[1]}, not the C3D key 80 (0x50); not a C3D file" + _what_it_is(raw),
+            field="C3D header",
         )
     parameter_block = raw[0]
     if parameter_block < 2 or (parameter_block - 1) * _BLOCK + 4 > size:
@@ -440,6 +441,24 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
         tuple(notes),
         warnings,
     )
+
+
+_MAGIC = (
+    (b"\x1f\x8b", "a gzip archive: decompress it first (gunzip, or 7-Zip), then read the .c3d inside"),
+    (b"PK\x03\x04", "a ZIP archive: extract the .c3d from it first"),
+    (b"BZh", "a bzip2 archive: decompress it first (bunzip2)"),
+    (b"\xfd7zXZ\x00", "an xz archive: decompress it first (unxz)"),
+    (b"7z\xbc\xaf\x27\x1c", "a 7-Zip archive: extract the .c3d from it first"),
+)
+"""Leading bytes of the archive formats a recording is sent in, and what to do with each."""
+
+
+def _what_it_is(raw: bytes) -> str:
+    """': it is ...' for a file whose first bytes are an archive's, else ''."""
+    for magic, what in _MAGIC:
+        if raw.startswith(magic):
+            return f": the file is {what}"
+    return ""
 
 
 def _rate_warning(header_rate: float, rate: float, n_frames: int) -> str:

@@ -114,8 +114,15 @@ def _read_vicon_csv(path: Path) -> Recording:
         )
     units_set = {_unit_from_name(u, _UNIT_NAMES, "units") for u in units_found}
     if len(units_set) > 1:
+        first = _unit_from_name(_cell(unit_row, columns[0]), _UNIT_NAMES, "units")
+        odd = next(j for j in columns if _unit_from_name(_cell(unit_row, j), _UNIT_NAMES, "units") != first)
+        label, axis = next((lab, a) for lab, axes in groups for a, k in axes.items() if k == odd)
         raise DataError(
-            f"the coordinates are in different units ({', '.join(sorted(units_found))})", field="units"
+            f"the coordinates are in different units ({', '.join(sorted(units_found))}): the units row "
+            f"(line {rows[start + 4][0]}) gives '{_cell(unit_row, columns[0])}' under the first "
+            f"coordinate but '{_cell(unit_row, odd)}' under {label} {axis} (column {odd + 1}); armocap "
+            f"reads one length unit per file: export again with one unit",
+            field=f"units ({label} {axis})",
         )
     units = units_set.pop()
 
