@@ -84,10 +84,13 @@ def test_a_three_sample_spike_is_one_gap_and_a_longer_run_is_a_step(tmp_path) ->
     _, report = clean_trial(shipped_trial(glitched(tmp_path, "Hand", slice(50, 53), [0.4, 0, 0])),
                             shipped_settings())  # fmt: skip
     assert sorted(o["frame"] for o in report.outliers) == [50, 51, 52]
-    # four samples off (max_run 3) are not a spike: at 40 m/s out and back, not refused either
-    _, report = clean_trial(shipped_trial(glitched(tmp_path, "Hand", slice(50, 54), [0.4, 0, 0])),
-                                shipped_settings())  # fmt: skip
-    assert report.outliers == []
+    # four samples off (max_run 3) are not a spike: at 40 m/s out and back, below the speed cap,
+    # but beyond the bound where no spike explains it: refused, naming the marker and max_run
+    with pytest.raises(DataError) as err:
+        clean_trial(shipped_trial(glitched(tmp_path, "Hand", slice(50, 54), [0.4, 0, 0])), shipped_settings())
+    assert err.value.field == "markers.hand"
+    assert "hand ('Hand') jumps 408 mm between frames 53 and 54" in str(err.value)  # back, as it moves
+    assert "no spike of at most cleaning.outliers.max_run = 3 samples explains it" in str(err.value)
     # ... until max_run allows it
     settings = replace(shipped_settings(), outliers=replace(SETTINGS, max_run=4))
     _, report = clean_trial(shipped_trial(glitched(tmp_path, "Hand", slice(50, 54), [0.4, 0, 0])), settings)
@@ -194,5 +197,5 @@ def test_no_real_recording_loses_a_sample(path) -> None:
         if np.isfinite(x).all(axis=1).sum() < 10:
             continue
         check = check_series(x, rec.rate, SETTINGS)
-        assert check.removed == (), (label, check)
+        assert check.removed == () and check.steps == (), (label, check)
         assert check.max_acceleration <= 0.5 * check.bound, (label, check)

@@ -181,6 +181,7 @@ def clean_recording(
             outliers,
             trial,
             lambda m: f"markers.{m}" if m in specs else _entry_field(m),
+            report.outlier_check,
         )
     if settings.lowpass.enabled:
         report.lowpass = f"zero-lag Butterworth, order {settings.lowpass.order} (x2 passes), cut-off {settings.lowpass.cutoff_hz:g} Hz"

@@ -21,11 +21,12 @@ called an outlier.  A sample is removed where an acceleration exceeds the bound 
 (rather than one of its neighbours) brings the accelerations around it back within the bound,
 and only where what is removed is a spike: at most ``max_run`` consecutive samples off a path
 that goes on where it was heading.  A marker that moved to a new place and stayed (a swap of
-labels, a marker given to another) is a step, not a spike: it is left for the swap check and
-the speed cap to judge.  This repeats until no acceleration exceeds the bound but a step's.
-Removed samples become gaps, filled or refused like any gap (``cleaning.max_gap``).  Finally no
-step between consecutive samples may be faster than ``max_speed``, a cap above any arm's
-motion; a faster step is refused.
+labels, a marker given to another) is a step, not a spike: it is left for the swap check to
+name first (two labels that exchanged places).  This repeats until no acceleration exceeds the
+bound but a step's.  Removed samples become gaps, filled or refused like any gap
+(``cleaning.max_gap``).  Finally (:func:`check_speeds`) a step in the window is refused: one
+faster than ``max_speed``, a cap above any arm's motion, as such, any other whose acceleration
+stays beyond the bound as a jump that no spike explains.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -66,6 +67,8 @@ class SeriesCheck:
     max_acceleration: float  # m/s^2, the largest after the removals
     removed: tuple[int, ...]  # frames removed as outliers
     peaks: tuple[float, ...]  # their accelerations (m/s^2), in the order of removed
+    steps: tuple[int, ...] = ()  # frames beyond the bound that no spike explains (a jump that stays)
+    step_peaks: tuple[float, ...] = ()  # their accelerations (m/s^2)
 
 
 def accelerations(x: np.ndarray, idx: np.ndarray, rate: float) -> np.ndarray:
@@ -184,6 +187,7 @@ def check_series(x: np.ndarray, rate: float, settings: OutlierSettings) -> Serie
     bound = max(settings.min_acceleration, settings.factor * q95)
     removed: dict[int, float] = {}
     ignored = np.zeros(len(x), dtype=bool)  # frames whose acceleration is a step's
+    step_peaks: dict[int, float] = {}
     current = idx
     for _ in range(2 * idx.size):  # each pass removes or sets aside a sample, or ends
         if current.size < 5:
@@ -208,6 +212,7 @@ def check_series(x: np.ndarray, rate: float, settings: OutlierSettings) -> Serie
                 best, best_key = run_pos, key
         if not best:
             ignored[current[worst]] = True
+            step_peaks[int(current[worst])] = peak
             continue
         for f in current[best]:
             removed[int(f)] = peak
@@ -221,6 +226,8 @@ def check_series(x: np.ndarray, rate: float, settings: OutlierSettings) -> Serie
         max_acceleration=float(a.max()) if a.size else 0.0,
         removed=tuple(frames),
         peaks=tuple(removed[f] for f in frames),
+        steps=tuple(sorted(step_peaks)),
+        step_peaks=tuple(step_peaks[f] for f in sorted(step_peaks)),
     )
 
 
@@ -292,6 +299,11 @@ def remove_outliers(
             "max_acceleration_m_s2": check.max_acceleration,
             "max_speed_window_m_s": speed,
             "n_removed": len(check.removed),
+            "steps": [
+                {"frame": int(f), "acceleration_m_s2": float(a)}
+                for f, a in zip(check.steps, check.step_peaks)
+                if first_w <= f <= last_w
+            ],
         }
 
 
@@ -314,10 +326,13 @@ def check_speeds(
     settings: OutlierSettings,
     trial: TrialConfig,
     field_of: Callable[[str], str],
+    checks: dict[str, dict[str, Any]] | None = None,
 ) -> None:
     """Refuse a step inside the window faster than ``max_speed`` and :data:`SPEED_RATIO` times the
     series' 95th-percentile speed (after the spikes were removed and the swap check ran): a
-    marker that jumped and stayed, which no spike removal explains.
+    marker that jumped and stayed, which no spike removal explains.  So is a step whose
+    acceleration stays beyond the series' bound (``checks``: the report's ``outlier_check``,
+    its ``steps`` in the window), however fast.
 
     Raises
     ------
@@ -328,6 +343,11 @@ def check_speeds(
     for name in names:
         speed, f0, f1 = fastest_step(raw[name], rate, *window)
         if speed <= settings.max_speed or speed <= SPEED_RATIO * _q95_speed(raw[name], rate):
+            steps = (checks or {}).get(name, {}).get("steps") or []
+            if steps:
+                _refuse_step(
+                    raw[name], name, labels, times, rate, steps, checks[name], settings, trial, field_of
+                )
             continue
         distance = speed * (f1 - f0) / rate
         raise DataError(
@@ -341,3 +361,40 @@ def check_speeds(
             file=trial.file,
             field=field_of(name),
         )
+
+
+def _refuse_step(
+    x: np.ndarray,
+    name: str,
+    labels: dict[str, str],
+    times: np.ndarray,
+    rate: float,
+    steps: list[dict[str, Any]],
+    check: dict[str, Any],
+    settings: OutlierSettings,
+    trial: TrialConfig,
+    field_of: Callable[[str], str],
+) -> None:
+    """The error of a step in the window beyond the series' acceleration bound."""
+    worst = max(steps, key=lambda s: s["acceleration_m_s2"])
+    frame = int(worst["frame"])
+    idx = np.flatnonzero(np.isfinite(x).all(axis=1))
+    k = int(np.searchsorted(idx, frame))
+    lo, hi = idx[max(k - 1, 0)], idx[min(k + 1, idx.size - 1)]
+    jumps = [
+        (float(np.linalg.norm(x[b] - x[a])), int(a), int(b)) for a, b in ((lo, frame), (frame, hi)) if a != b
+    ]
+    distance, f0, f1 = max(jumps) if jumps else (0.0, frame, frame)
+    raise DataError(
+        f"{name} ('{labels.get(name, name)}') jumps {1000 * distance:.0f} mm between frames {f0} and {f1} "
+        f"(t = {times[f0]:.3f}-{times[f1]:.3f} s): an acceleration of "
+        f"{worst['acceleration_m_s2']:.0f} m/s^2 where the series' bound is {check['bound_m_s2']:.0f} m/s^2 "
+        f"(cleaning.outliers), and no spike of at most cleaning.outliers.max_run = {settings.max_run} "
+        f"samples explains it (the marker stays off its path longer, or for good): a label given to "
+        f"another marker or a reconstruction error; fix the labelling, choose a window without it, "
+        f"raise cleaning.outliers.max_run for a longer glitch, or, if the motion is real (an "
+        f"impact), raise cleaning.outliers.factor or min_acceleration",
+        trial=trial.name,
+        file=trial.file,
+        field=field_of(name),
+    )
