@@ -87,11 +87,31 @@ def test_the_shipped_trial_is_input_that_only_an_explicit_target_regenerates(pro
             lambda c: c["trials"]["steering"].update(windw=[0, 1]),
             ["trial 'steering'", "trials.steering.windw", "did you mean 'window'"],
         ),
+        (  # issue 29: the kinds an adversarial probe found accepted
+            lambda c: c["trials"]["steering"].update(vertical="-y"),
+            ["trial 'steering'", "trials.steering.vertical", "so up is probably +y"],
+        ),
+        (
+            lambda c: c["trials"]["steering"]["shoulder"].append(c["trials"]["steering"]["shoulder"][0]),
+            [
+                "trial 'steering'",
+                "trials.steering.shoulder",
+                "is written twice in shoulder, as items 0 and 3",
+            ],
+        ),
+        (
+            lambda c: c["trials"]["steering"].update(file="data/raw/jumped.csv"),
+            ["trial 'steering'", "markers.hand", "no spike of at most cleaning.outliers.max_run = 3"],
+        ),
     ],
 )
 def test_bad_input_stops_with_a_named_error_and_no_output(tmp_path, edit, words) -> None:
     project = scratch_project(tmp_path / "p")
     edit_config(project, edit)
+    t, positions = _shipped()  # the hand's label on another blob 0.3 m away from frame 50 on
+    positions["Hand"] = positions["Hand"].copy()
+    positions["Hand"][50:] += [0.3, 0.0, 0.0]
+    write_optitrack_csv(project / "data" / "raw" / "jumped.csv", t, positions, units="mm", rate=100.0)
     run = snakemake(project, "-j2", "results/steering/sta_distances.tsv")
     assert run.returncode != 0
     out = run.stdout + run.stderr
