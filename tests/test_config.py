@@ -382,7 +382,7 @@ def test_unknown_key_at_every_level_gives_the_closest_valid_key(config: dict, pa
         (lambda c: c["solver"].update(name="snopt"), "solver.name", "is not one of"),
         (lambda c: c["solver"].update(name="ipot"), "solver.name", "did you mean 'ipopt'"),
         (lambda c: c["grid"].update(rates=[0, 1, 2]), "grid.rates.0", "less than the minimum of 1"),
-        (lambda c: c["grid"].update(rates=[1, 1]), "grid.rates", "non-unique"),
+        (lambda c: c["grid"].update(rates=[1, 1]), "grid.rates", "1 is written twice, as items 0 and 1"),
         (lambda c: c["grid"].update(rates=[]), "grid.rates", "0 items (none); at least 1 needed (every n-th"),
         (
             lambda c: c["trials"]["steering"].update(window=[-0.1, 0.5]),

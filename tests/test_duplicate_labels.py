@@ -62,7 +62,8 @@ def test_a_marker_set_naming_a_marker_twice_is_refused(config) -> None:
     bad["grid"]["marker_sets"] = {"no_tip": ["el_in", "el_out", "el_in"]}
     with pytest.raises(ConfigError) as err:
         validate_config(bad, SCHEMA, file="config/config.yaml")
-    assert err.value.field == "grid.marker_sets.no_tip" and "non-unique elements" in str(err.value)
+    assert err.value.field == "grid.marker_sets.no_tip"
+    assert "'el_in' is written twice, as items 0 and 2 of ['el_in', 'el_out', 'el_in']" in str(err.value)
 
 
 def test_the_shipped_config_and_examples_have_no_repeated_label(config) -> None:

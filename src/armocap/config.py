@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -161,6 +162,19 @@ def _describe(error: jsonschema.ValidationError, schema: Mapping[str, Any], file
             file=file,
             field=field_name,
         )
+    if error.validator == "uniqueItems" and isinstance(error.instance, list):
+        seen: dict[str, int] = {}
+        for i, item in enumerate(error.instance):
+            key = json.dumps(item, sort_keys=True, default=str)
+            if key in seen:
+                return ConfigError(
+                    f"{item!r} is written twice, as items {seen[key]} and {i} of "
+                    f"{error.instance}: each may appear once",
+                    trial=trial,
+                    file=file,
+                    field=field_name,
+                )
+            seen[key] = i
     if error.validator in ("minItems", "maxItems") and isinstance(error.instance, list):
         n, limit = len(error.instance), error.validator_value
         bound = "at least" if error.validator == "minItems" else "at most"
