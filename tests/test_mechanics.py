@@ -317,3 +317,36 @@ def test_trajectory_tables(checks: ChecksResult) -> None:
     assert checks.free["t"].iloc[-1] == pytest.approx(10.0)
     assert checks.gravity["t"].iloc[-1] == pytest.approx(10.0)
     assert dataclasses.is_dataclass(checks)
+
+
+def test_a_passive_run_that_loses_its_solution_runs_again_at_half_the_step(monkeypatch) -> None:
+    """Where Newton loses the chaotic passive arm's solution (at a step that depends on the
+    machine's last bits), the run is repeated at h/2, then h/4, each retry recorded; a third
+    failure is the error naming mechanics_checks.h."""
+    import armocap.mechanics.verification as verification
+    from armocap.errors import ArmocapError
+
+    real = verification.simulate
+    failing = {0.005}
+
+    def flaky(mech, q0, taus, **kwargs):  # the passive runs of 0.2 s, not the step-size study's
+        if mech.h in failing and len(taus) == round(0.2 / mech.h):
+            raise ArmocapError("simulation step 9: Newton's method did not reach the residual tolerance")
+        return real(mech, q0, taus, **kwargs)
+
+    monkeypatch.setattr(verification, "simulate", flaky)
+    checks = run_checks(make_arm_model(), seed=0, h=0.01, duration=0.2, study_levels=2, reference_factor=4)
+    assert checks.summary["gravity_h"] == 0.0025 and checks.summary["free_h"] == 0.01
+    (note,) = checks.summary["retries"]
+    assert note.startswith(
+        "(b) free motion with gravity lost its solution at h = 0.005 s (seed 0: simulation step 9"
+    )
+    assert note.endswith("run again at h = 0.0025 s")
+    assert len(checks.gravity) == 81 and len(checks.free) == 21  # 0.2 s at 2.5 ms and at 10 ms
+    assert checks.summary["max_constraint_violation"] < 1e-12
+    failing |= {0.0025, 0.00125}
+    with pytest.raises(
+        ArmocapError, match=r"at h = 0.00125 s \(seed 0, after 2 halvings of 0.005 s\)"
+    ) as err:
+        run_checks(make_arm_model(), seed=0, h=0.01, duration=0.2, study_levels=2, reference_factor=4)
+    assert err.value.field == "mechanics_checks.h"

@@ -23,6 +23,8 @@ with step_log(sm.log[0], f"verify_mechanics {sm.params.trial}") as log:
     model = ArmModel.from_json(sm.input.model)
     checks = run_checks(model, seed=sm.params.seed, h=sm.params.h, duration=sm.params.duration)
     summary = {**checks.summary, "trial": sm.params.trial, "versions": versions(), "commit": git_commit()}
+    for note in summary.get("retries", []):
+        log.warning("%s", note)
     for key in (
         "max_constraint_violation",
         "energy_error_range_free",

@@ -125,27 +125,53 @@ def _momentum_drift(series: pd.DataFrame, axis: np.ndarray | None = None) -> flo
     return float(size.max() / np.linalg.norm(ang[0]))
 
 
+PASSIVE_HALVINGS = 2
+"""How many times a passive run that loses its solution is run again at half the step."""
+
+
 def _passive_run(
-    mech: Mechanics,
+    model: ArmModel,
     q0: np.ndarray,
-    taus: np.ndarray,
     v0: np.ndarray,
     tol: float,
     what: str,
     h: float,
+    duration: float,
     seed: int,
-) -> SimResult:
-    """simulate(), with a failure that says which run it was and which settings to change."""
-    try:
-        return simulate(mech, q0, taus, v0=v0, tol=tol)
-    except ArmocapError as exc:
-        raise ArmocapError(
-            f"mechanics check {what} at h = {h:g} s (seed {seed}) lost its solution: {exc.message}. The "
-            "passive arm from random joint rates is chaotic, and on some arms and seeds its light hand "
-            "outruns the step; this is a limit of the test run, not of the solves: set "
-            "mechanics_checks.seed to another value or mechanics_checks.h smaller",
-            field="mechanics_checks.h",
-        ) from exc
+    notes: list[str],
+) -> tuple[Mechanics, SimResult, np.ndarray, float]:
+    """simulate() of the passive arm over ``duration`` at step ``h``, run again at h/2 and h/4
+    where Newton loses the solution (each retry a line in ``notes``): (mechanics, result,
+    torques, the step used). A failure at h/4 says which run it was and which settings to change.
+
+    The passive arm from random joint rates is a chaotic triple pendulum: where its light hand
+    whips past what the step resolves, the discrete equations lose their solution branch, and
+    when that happens depends on the last bits of the arithmetic (the machine's BLAS kernels).
+    Halving the step is what the step-size study (c) shows converges; the conservation the check
+    measures holds at any step.
+    """
+    step = h
+    for attempt in range(PASSIVE_HALVINGS + 1):
+        mech = build_mechanics(model, step)
+        taus = np.zeros((int(round(duration / step)), N_DOF))
+        try:
+            return mech, simulate(mech, q0, taus, v0=v0, tol=tol), taus, step
+        except ArmocapError as exc:
+            if attempt == PASSIVE_HALVINGS:
+                raise ArmocapError(
+                    f"mechanics check {what} at h = {step:g} s (seed {seed}, after {attempt} halvings "
+                    f"of {h:g} s) lost its solution: {exc.message}. The passive arm from random joint "
+                    "rates is chaotic, and on some arms and seeds its light hand outruns the step; "
+                    "this is a limit of the test run, not of the solves: set mechanics_checks.seed "
+                    "to another value or mechanics_checks.h smaller",
+                    field="mechanics_checks.h",
+                ) from exc
+            notes.append(
+                f"{what} lost its solution at h = {step:g} s (seed {seed}: {exc.message}); run again "
+                f"at h = {step / 2:g} s"
+            )
+            step /= 2
+    raise AssertionError("unreachable")
 
 
 def run_checks(
@@ -214,19 +240,17 @@ def run_checks(
     q0 = model.q0
     v0 = random_velocity(mech_free, q0, np.random.default_rng(seed), velocity_scale)
     p0 = mech_free.mass_diagonal * v0
+    retries: list[str] = []
 
     # (a) free motion: no gravity, no torque
-    n_free = int(round(duration / h))
-    zeros = np.zeros((n_free, N_DOF))
-    sim_a = _passive_run(mech_free, q0, zeros, v0, tol, "(a) free motion without gravity", h, seed)
-    ser_a = step_series(mech_free, sim_a, zeros, p0)
+    what_a = "(a) free motion without gravity"
+    mech_a, sim_a, zeros, h_free = _passive_run(free_model, q0, v0, tol, what_a, h, duration, seed, retries)
+    ser_a = step_series(mech_a, sim_a, zeros, p0)
 
     # (b) the same initial state with gravity
-    mech_grav = build_mechanics(model, h_grav)
-    n_grav = int(round(duration / h_grav))
-    zeros_b = np.zeros((n_grav, N_DOF))
-    sim_b = _passive_run(mech_grav, q0, zeros_b, v0, tol, "(b) free motion with gravity", h_grav, seed)
-    ser_b = step_series(mech_grav, sim_b, zeros_b, p0)
+    what_b = "(b) free motion with gravity"
+    mech_b, sim_b, zeros_b, h_grav = _passive_run(model, q0, v0, tol, what_b, h_grav, duration, seed, retries)
+    ser_b = step_series(mech_b, sim_b, zeros_b, p0)
 
     # (c) step-size study: gravity and a smooth torque, sampled at the interval midpoints
     study_tol = max(tol, 1e-11)
@@ -273,6 +297,9 @@ def run_checks(
         "study_duration": study_duration,
         "casadi_version": ca.__version__,
     }
+    if retries:  # a run that lost its solution and was run again at a smaller step
+        summary["free_h"] = h_free
+        summary["retries"] = retries
     return ChecksResult(
         free=trajectory_frame(sim_a),
         gravity=trajectory_frame(sim_b),
