@@ -273,7 +273,17 @@ def test_swap_across_segments_makes_distances_jump(tmp_path) -> None:
 
 def test_swap_check_can_be_turned_off_and_its_threshold_is_the_config_key(tmp_path) -> None:
     path = swapped_file(tmp_path, "RElbowOut", "RWristThumb", slice(45, 91))
-    table, report = clean_trial(shipped_trial(path), CleaningSettings.default(swap_jump=None))
+    # without the swap check, the outlier check still sees each label jump and stay: refused
+    with pytest.raises(
+        DataError, match=r"el_out \('RElbowOut'\) jumps 265 mm between frames 44 and 45"
+    ) as err:
+        clean_trial(shipped_trial(path), CleaningSettings.default(swap_jump=None))
+    assert err.value.field == "markers.el_out"
+    unchecked = CleaningSettings.default(swap_jump=None)
+    unchecked = dataclasses.replace(
+        unchecked, outliers=dataclasses.replace(unchecked.outliers, enabled=False)
+    )
+    table, report = clean_trial(shipped_trial(path), unchecked)
     assert len(table) == 50
     assert report.swap_check["el_in-el_out"]["max_distance_jump_m"] > 0.1
     assert report.swap_check["el_in-el_out"]["max_relative_jump"] > 1.0
