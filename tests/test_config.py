@@ -57,6 +57,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
         "swap_turn": 135,
         "cluster_max_residual": 0.005,
         "fit_filled": False,
+        "outliers": {"enabled": True, "factor": 20, "min_acceleration": 500, "max_run": 3, "max_speed": 50},
         "lowpass": {"enabled": False, "cutoff_hz": 6.0, "order": 4},
     }
     trial = TrialConfig.from_dict("steering", config["trials"]["steering"], root=ROOT)
@@ -73,7 +74,11 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
             "did you mean 'window'",
         ),
         (lambda c: c["trials"]["steering"].update(format="vicon"), "trials.steering.format", "is not one of"),
-        (lambda c: c["trials"]["steering"].update(window=[0.5]), "trials.steering.window", "too short"),
+        (
+            lambda c: c["trials"]["steering"].update(window=[0.5]),
+            "trials.steering.window",
+            "1 item (0.5); at least 2 needed",
+        ),
         (
             lambda c: c["trials"]["steering"].update(window=[0.5, 0.2]),
             "trials.steering.window",
@@ -98,9 +103,13 @@ def test_shipped_config_is_valid_and_defaults_are_filled(config: dict) -> None:
         (
             lambda c: c["trials"]["steering"].update(hand_offset=[0, 0]),
             "trials.steering.hand_offset",
-            "too short",
+            "2 items (0, 0); at least 3 needed",
         ),
-        (lambda c: c["trials"]["steering"].update(shoulder=[]), "trials.steering.shoulder", "non-empty"),
+        (
+            lambda c: c["trials"]["steering"].update(shoulder=[]),
+            "trials.steering.shoulder",
+            "0 items (none); at least 1 needed",
+        ),
         (lambda c: c["cleaning"].update(gap_fill="spline"), "cleaning.gap_fill", "is not one of"),
         (lambda c: c["cleaning"].update(max_gap=0), "cleaning.max_gap", "less than or equal"),
         (lambda c: c.update(cleanin={}), "cleanin", "did you mean 'cleaning'"),
@@ -373,12 +382,12 @@ def test_unknown_key_at_every_level_gives_the_closest_valid_key(config: dict, pa
         (lambda c: c["solver"].update(name="snopt"), "solver.name", "is not one of"),
         (lambda c: c["solver"].update(name="ipot"), "solver.name", "did you mean 'ipopt'"),
         (lambda c: c["grid"].update(rates=[0, 1, 2]), "grid.rates.0", "less than the minimum of 1"),
-        (lambda c: c["grid"].update(rates=[1, 1]), "grid.rates", "non-unique"),
-        (lambda c: c["grid"].update(rates=[]), "grid.rates", "should be non-empty"),
+        (lambda c: c["grid"].update(rates=[1, 1]), "grid.rates", "1 is written twice, as items 0 and 1"),
+        (lambda c: c["grid"].update(rates=[]), "grid.rates", "0 items (none); at least 1 needed (every n-th"),
         (
             lambda c: c["trials"]["steering"].update(window=[-0.1, 0.5]),
             "trials.steering.window.0",
-            "less than the minimum of 0",
+            "less than the minimum of 0 (analysed time window [start, end] in s",
         ),
         (lambda c: c["cleaning"].update(swap_turn=270), "cleaning.swap_turn", "maximum of 180"),
         (lambda c: c["cleaning"].update(swap_jump=0), "cleaning.swap_jump", "less than or equal"),
@@ -476,11 +485,13 @@ def test_settings_built_from_the_schema_hold_its_defaults() -> None:
     cleaning = CleaningSettings.default()
     expected = _property_defaults("cleaning")
     lowpass = _schema()["definitions"]["cleaning"]["properties"]["lowpass"]["properties"]
+    outliers = _schema()["definitions"]["cleaning"]["properties"]["outliers"]["properties"]
     # fit_filled is no setting of the cleaning itself: the rules of the fits (ik, marker_fit,
     # solve, ik_spline) receive it alone, as a param, from the trial's merged cleaning settings
     assert expected.pop("fit_filled") is False
     assert dataclasses.asdict(cleaning) == {
-        **{k: v for k, v in expected.items() if k != "lowpass"},
+        **{k: v for k, v in expected.items() if k not in ("lowpass", "outliers")},
+        "outliers": {k: v["default"] for k, v in outliers.items()},
         "lowpass": {k: v["default"] for k, v in lowpass.items()},
     }
     solver_props = _schema()["properties"]["solver"]["properties"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -161,7 +162,49 @@ def _describe(error: jsonschema.ValidationError, schema: Mapping[str, Any], file
             file=file,
             field=field_name,
         )
+    if error.validator == "uniqueItems" and isinstance(error.instance, list):
+        seen: dict[str, int] = {}
+        for i, item in enumerate(error.instance):
+            key = json.dumps(item, sort_keys=True, default=str)
+            if key in seen:
+                return ConfigError(
+                    f"{item!r} is written twice, as items {seen[key]} and {i} of "
+                    f"{error.instance}: each may appear once",
+                    trial=trial,
+                    file=file,
+                    field=field_name,
+                )
+            seen[key] = i
+    if error.validator in ("minItems", "maxItems") and isinstance(error.instance, list):
+        n, limit = len(error.instance), error.validator_value
+        bound = "at least" if error.validator == "minItems" else "at most"
+        shown = ", ".join(map(str, error.instance)) or "none"
+        return ConfigError(
+            f"{n} item{'s' if n != 1 else ''} ({shown}); {bound} {limit} needed" + _meaning(error, schema),
+            trial=trial,
+            file=file,
+            field=field_name,
+        )
+    if error.validator in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum"):
+        return ConfigError(error.message + _meaning(error, schema), trial=trial, file=file, field=field_name)
     return ConfigError(error.message, trial=trial, file=file, field=field_name)
+
+
+def _meaning(error: jsonschema.ValidationError, schema: Mapping[str, Any]) -> str:
+    """' (<description>)' of the nearest schema node above the failing value that describes it
+    (its unit, its meaning), or '': a bound is read with its unit."""
+    node: Any = schema
+    text = None
+    for key in error.absolute_schema_path:
+        if isinstance(node, Mapping) and "$ref" in node and key not in node:
+            node = schema["definitions"][str(node["$ref"]).rsplit("/", 1)[-1]]
+        try:
+            node = node[key]
+        except (KeyError, IndexError, TypeError):
+            break
+        if isinstance(node, Mapping) and node.get("description"):
+            text = node["description"]
+    return f" ({' '.join(str(text).split())})" if text else ""
 
 
 def _specific(error: jsonschema.ValidationError) -> jsonschema.ValidationError:
@@ -201,6 +244,15 @@ def validate_config(
                 field=f"trials.{name}.window",
             )
         _check_angle_keys(name, trial, file)
+        _check_duplicate_labels(name, trial, file)
+        turn = (trial.get("task") or {}).get("hand_turn")
+        if turn is not None and not turn[0] < turn[1]:
+            raise ConfigError(
+                f"task.hand_turn [{turn[0]:g}, {turn[1]:g}] is no range: the first number must be the smaller",
+                trial=name,
+                file=file,
+                field=f"trials.{name}.task.hand_turn",
+            )
         shoulder = trial["shoulder"]
         if (
             isinstance(shoulder, Mapping)
@@ -301,6 +353,46 @@ def validate_config(
         _check_lever_markers(name, trial, config, file)
     _check_levers(config, file)
     return config
+
+
+def _label_lists(trial: Mapping[str, Any]) -> list[tuple[str, list[str]]]:
+    """Every list of labels of a trial's entry, with its field: the shoulder labels, each cluster,
+    each calibration segment, the thorax's acromion lists."""
+    out: list[tuple[str, list[str]]] = []
+    shoulder = trial.get("shoulder")
+    if isinstance(shoulder, list):
+        out.append(("shoulder", list(shoulder)))
+    elif isinstance(shoulder, Mapping):
+        out.append(("shoulder.labels", list(shoulder.get("labels") or [])))
+    for body, labels in (trial.get("clusters") or {}).items():
+        out.append((f"clusters.{body}", list(labels)))
+    for body, labels in ((trial.get("calibration") or {}).get("segments") or {}).items():
+        if isinstance(labels, list):
+            out.append((f"calibration.segments.{body}", list(labels)))
+    for side in ("right", "left"):
+        labels = (trial.get("thorax") or {}).get(side)
+        if isinstance(labels, list):
+            out.append((f"thorax.{side}", list(labels)))
+    return out
+
+
+def _check_duplicate_labels(name: str, trial: Mapping[str, Any], file: str | None) -> None:
+    """One label written twice in one list (a shoulder's or a cluster's labels: its centroid and its
+    rigid fit would count that marker twice) is refused naming both places; two model markers of
+    one label are refused by :func:`validate_config` itself."""
+    for where, labels in _label_lists(trial):
+        seen: dict[str, int] = {}
+        for i, label in enumerate(labels):
+            if label in seen:
+                raise ConfigError(
+                    f"label '{label}' is written twice in {where}, as items {seen[label]} and {i}: "
+                    "each marker counts once (a repeated label would weigh it twice in the centroid "
+                    "and the rigid fit)",
+                    trial=name,
+                    file=file,
+                    field=f"trials.{name}.{where}[{i}]",
+                )
+            seen[label] = i
 
 
 THORAX_FORMS = (("IJ", "C7", "PX", "T8"), ("right", "left"))
@@ -566,6 +658,29 @@ class LowpassSettings:
 
 
 @dataclass(frozen=True)
+class OutlierSettings:
+    """Outliers in time (:mod:`armocap.preprocess.outliers`): a sample beyond the series' bound
+    ``max(min_acceleration, factor * q95(|a|))`` (m/s^2) is removed as a gap, a run of more than
+    ``max_run`` removals is a step and given back, no step may be faster than ``max_speed`` (m/s)."""
+
+    enabled: bool
+    factor: float
+    min_acceleration: float
+    max_run: int
+    max_speed: float
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> OutlierSettings:
+        return cls(
+            enabled=bool(d["enabled"]),
+            factor=float(d["factor"]),
+            min_acceleration=float(d["min_acceleration"]),
+            max_run=int(d["max_run"]),
+            max_speed=float(d["max_speed"]),
+        )
+
+
+@dataclass(frozen=True)
 class CleaningSettings:
     """How gaps are handled and whether positions are filtered.
 
@@ -589,6 +704,8 @@ class CleaningSettings:
         landmarks the cluster carries are missing in that frame (a gap).
     lowpass
         Optional zero-lag low-pass filter.
+    outliers
+        The check for outliers in time.
     """
 
     gap_fill: str
@@ -597,6 +714,7 @@ class CleaningSettings:
     swap_turn: float
     cluster_max_residual: float
     lowpass: LowpassSettings
+    outliers: OutlierSettings
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> CleaningSettings:
@@ -611,6 +729,7 @@ class CleaningSettings:
             lowpass=LowpassSettings(
                 enabled=bool(lp["enabled"]), cutoff_hz=float(lp["cutoff_hz"]), order=int(lp["order"])
             ),
+            outliers=OutlierSettings.from_dict(d["outliers"]),
         )
 
     @classmethod
@@ -675,6 +794,9 @@ class TaskSpec:
         fit``, or no wheel given with contact wheel).
     max_residual, min_arc_deg
         The circle fit's bounds (m, degrees).
+    hand_turn
+        (low, high): the plausible hand turn about the circle's axis per degree of arc, or None
+        for no check.
     """
 
     contact: str
@@ -682,6 +804,7 @@ class TaskSpec:
     wheel: tuple[tuple[float, ...], tuple[float, ...], float] | None
     max_residual: float
     min_arc_deg: float
+    hand_turn: tuple[float, float] | None
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> TaskSpec:
@@ -698,7 +821,16 @@ class TaskSpec:
             wheel=wheel,
             max_residual=float(d["max_residual"]),
             min_arc_deg=float(d["min_arc_deg"]),
+            hand_turn=_hand_turn(d["hand_turn"]),
         )
+
+
+def _hand_turn(value: Any) -> tuple[float, float] | None:
+    """``task.hand_turn`` as (low, high), None for no check (low < high: :func:`validate_config`)."""
+    if value is None:
+        return None
+    low, high = (float(v) for v in value)
+    return low, high
 
 
 @dataclass(frozen=True)

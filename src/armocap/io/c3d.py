@@ -249,12 +249,13 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
     if size < 2 * _BLOCK:
         raise DataError(
             f"the file has {size} bytes, fewer than a C3D header and one parameter "
-            f"block (1024); truncated or not a C3D file",
+            f"block (1024); truncated or not a C3D file" + _what_it_is(raw),
             field="C3D header",
         )
     if raw[1] != 0x50:
         raise DataError(
-            f"byte 2 of the header is {raw[1]}, not the C3D key 80 (0x50); not a C3D file", field="C3D header"
+            f"byte 2 of the header is {raw[1]}, not the C3D key 80 (0x50); not a C3D file" + _what_it_is(raw),
+            field="C3D header",
         )
     parameter_block = raw[0]
     if parameter_block < 2 or (parameter_block - 1) * _BLOCK + 4 > size:
@@ -416,8 +417,14 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
                 f"{channels} analog channels the other; the file is damaged",
                 field="POINT:SCALE",
             )
-    notes = [f"{text}; read by the parameter section, as the C3D format prescribes" for _, text in differs]
-    warnings = (stopped,) if stopped else ()
+    notes = [
+        f"{text}; read by the parameter section, as the C3D format prescribes"
+        for f, text in differs
+        if f != "POINT:RATE"
+    ]
+    warnings = tuple(
+        _rate_warning(header.rate, rate, n_frames) for f, _ in differs if f == "POINT:RATE" and rate
+    ) + ((stopped,) if stopped else ())
     notes += warnings
     if frames_field == _HEADER_RANGE:
         notes.append(f"POINT:FRAMES is missing or 0: the header's frame range ({n_frames} frames) is read")
@@ -433,6 +440,38 @@ def _c3d_layout(raw: bytes) -> _C3DLayout:
         data_start,
         tuple(notes),
         warnings,
+    )
+
+
+_MAGIC = (
+    (b"\x1f\x8b", "a gzip archive: decompress it first (gunzip, or 7-Zip), then read the .c3d inside"),
+    (b"PK\x03\x04", "a ZIP archive: extract the .c3d from it first"),
+    (b"BZh", "a bzip2 archive: decompress it first (bunzip2)"),
+    (b"\xfd7zXZ\x00", "an xz archive: decompress it first (unxz)"),
+    (b"7z\xbc\xaf\x27\x1c", "a 7-Zip archive: extract the .c3d from it first"),
+)
+"""Leading bytes of the archive formats a recording is sent in, and what to do with each."""
+
+
+def _what_it_is(raw: bytes) -> str:
+    """': it is ...' for a file whose first bytes are an archive's, else ''."""
+    for magic, what in _MAGIC:
+        if raw.startswith(magic):
+            return f": the file is {what}"
+    return ""
+
+
+def _rate_warning(header_rate: float, rate: float, n_frames: int) -> str:
+    """The warning of a header rate (words 11-12) that disagrees with POINT:RATE: both numbers,
+    the rule followed and what the other reading would give."""
+    other = f"{(n_frames - 1) / header_rate:.3f} s" if header_rate > 0 else "no duration"
+    return (
+        f"the header's rate {header_rate:g} Hz disagrees with POINT:RATE {rate:g} Hz: read at "
+        f"{rate:g} Hz, by POINT:RATE, as the C3D format prescribes and ezc3d does (the parameter "
+        f"times the samples; the header holds a copy that must be identical): the recording runs "
+        f"0-{(n_frames - 1) / rate:.3f} s ({n_frames} frames), where the header's rate would give "
+        f"{other}; if the header is right, the file's POINT:RATE is wrong and every time, speed, "
+        f"gap length and window in s is off by a factor {rate / header_rate if header_rate > 0 else float('nan'):.3g}"
     )
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from armocap.config import VERTICAL_AXES, CleaningSettings, TrialConfig
 from armocap.errors import ArmocapError, DataError
 from armocap.io.common import Recording, match_label
-from armocap.io.readers import read_recording
+from armocap.io.readers import naming_read_warnings, read_recording
 from armocap.preprocess.gaps import (
     _clean_series,
     _Pass,
@@ -58,7 +58,8 @@ def _carried_landmarks(
         entries += [(f"cluster:{body}[{i}]", lab) for i, lab in enumerate(trial.clusters[body])]
     s_resolved, _ = _resolve_labels(srec, trial, entries, file=static.file)
     try:
-        s_first, s_last = window_frames(srec.times(), static.window, srec.rate)
+        with naming_read_warnings(srec):
+            s_first, s_last = window_frames(srec.times(), static.window, srec.rate, field="static.window")
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=static.file, field="static.window") from exc
     names = list(s_resolved)
@@ -115,7 +116,7 @@ def static_pose(trial: TrialConfig, record: Mapping[str, Any]) -> dict[str, list
     assert trial.static is not None
     srec = read_recording(trial.static.file, trial.static.format, trial=trial.name)
     try:
-        first, last = window_frames(srec.times(), trial.static.window, srec.rate)
+        first, last = window_frames(srec.times(), trial.static.window, srec.rate, field="static.window")
     except ArmocapError as exc:
         raise exc.with_context(trial=trial.name, file=trial.static.file, field="static.window") from exc
     offset = np.asarray(trial.hand_offset, dtype=float)
@@ -137,7 +138,7 @@ def static_shoulder(srec: Recording, trial: TrialConfig, record: Mapping[str, An
     from armocap.preprocess.shoulder import rigid_fit
 
     assert trial.static is not None
-    first, last = window_frames(srec.times(), trial.static.window, srec.rate)
+    first, last = window_frames(srec.times(), trial.static.window, srec.rate, field="static.window")
     found = [match_label(label, srec.labels) for label in trial.shoulder]
     if any(len(f) != 1 for f in found):
         return None
@@ -182,11 +183,12 @@ def _check_static_vertical(
     if not up_shoulder > up_elbow:
         raise DataError(
             f"in the static trial the shoulder labels lie {1000 * (up_elbow - up_shoulder):.0f} mm below "
-            f"the elbow along the trial's up axis {trial.vertical}: the static trial is probably exported "
-            "with another lab axis than the motion trial (e.g. Y up against Z up); export both alike",
+            f"the elbow along the trial's up axis {trial.vertical}: either vertical is not the lab's up "
+            "axis (then set it to the axis that is), or the static trial is exported with another lab "
+            "axis than the motion trial (e.g. Y up against Z up; then export both alike)",
             trial=trial.name,
             file=trial.static.file if trial.static else None,
-            field="static.file",
+            field=f"trials.{trial.name}.vertical, static.file",
         )
 
 
