@@ -19,6 +19,7 @@ At n = 1 both rules give (1 + delta) times the marker fit's residual sum.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
@@ -407,6 +408,42 @@ def dynamics_residuals(
     return np.concatenate([[np.abs(r0).max()], np.abs(rd).max(axis=0)])
 
 
+M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
+"""glibc's mallopt parameters (malloc.h)."""
+
+_FREED_MEMORY_KEPT: bool | None = None
+
+
+def keep_freed_memory() -> bool:
+    """Let glibc's allocator keep the memory a process frees instead of handing it back to the
+    system (``mallopt``: no ``mmap`` for large blocks, no trimming of the heap); True where it
+    took effect, False where the C library has no ``mallopt`` (macOS, musl), once per process.
+
+    MUMPS allocates its factor's workspace afresh for every factorisation, 40-80 MB at
+    N = 499-999; glibc serves each with ``mmap`` and unmaps it on ``free``, so every
+    factorisation faults its pages in again, zero-filled by the kernel: 0.9 s of system time
+    of a 7 s solve at N = 499 (min. torque change, n = 1), 6.5 s at N = 999. Kept, the pages are
+    reused: the same arithmetic on the same numbers (the answers do not change by a bit), 14 %
+    less wall time at N = 499 and 7 % more peak memory (docs/benchmarks.md#long-recordings).
+    ``ARMOCAP_MALLOC=system`` in the environment leaves the allocator as it is.
+    """
+    global _FREED_MEMORY_KEPT
+    if _FREED_MEMORY_KEPT is None and os.environ.get("ARMOCAP_MALLOC") == "system":
+        _FREED_MEMORY_KEPT = False
+    if _FREED_MEMORY_KEPT is None:
+        import ctypes
+        import ctypes.util
+
+        try:
+            mallopt = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallopt
+        except (OSError, AttributeError):
+            _FREED_MEMORY_KEPT = False
+        else:
+            mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+            _FREED_MEMORY_KEPT = bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
+    return _FREED_MEMORY_KEPT
+
+
 def run_solve(
     mech: Mechanics,
     problem: Problem,
@@ -453,6 +490,7 @@ def run_solve(
     x0 = lay.pack_x(guess.u, guess.tau, guess.q[1:], sigma0, pi0)
     lbx, ubx = variable_bounds(lay, settings.u_bound, settings.tau_bound)
     lbg, ubg = constraint_bounds(problem)
+    keep_freed_memory()  # the linear solver's workspace, reused between factorisations
     t0 = time.perf_counter()
     clock = None
     try:
