@@ -1,6 +1,6 @@
 """Benchmark of the optimal control problems: NLP build, solves, marker fit and scaling in N.
 
-Run: ``python benchmarks/bench_ocp.py [--repeats 5] [--quick] [--interpreted] [--max-duration 10]``.
+Run: ``python benchmarks/bench_ocp.py [--repeats 5] [--quick] [--interpreted] [--max-duration 10] [--adaptive]``.
 Prints the machine, then the median (min, max) wall time and CPU time of each task over the
 repeats, never asserting on time.
 
@@ -16,7 +16,11 @@ repeats, never asserting on time.
 * scaling: synthetic trials made by ``python -m armocap.synth`` with movement windows of 2, 5 and
   10 s (N = 199, 499 and 999 steps at 100 Hz) next to the shipped one (N = 49): build and solve
   of min_torque_change (n = 1, linear guess), time per N, the peak memory of the build and
-  solves, and the log-log slope (goal: 1, linear).
+  solves, and the log-log slope (goal: 1, linear); then, from one more solve with IPOPT's
+  journal written to a file, the KKT factorisations per iteration, the inertia corrections
+  among them, MUMPS's factor storage per node and the time per factorisation; with
+  ``--adaptive`` the same solves under IPOPT's adaptive barrier beside them (iterations, time,
+  the objective's relative difference).
 
 The stage Functions are compiled (compile.flags of the config) unless ``--interpreted``; the
 compile's time is printed (it is the rule stages' time, once per trial).  Wall time on a
@@ -37,7 +41,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -252,6 +256,33 @@ def marker_fit(
     return np.asarray(stats["residual_per_node"], dtype=float), result
 
 
+def factorisations(
+    data: TrialData, problem: Problem, residual_per_node: np.ndarray, guess: Any, *,
+    settings: OCPSettings, solver: SolverSettings, workdir: Path, extra: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """One more solve with IPOPT's journal at level 6 written to a file (not timed), read for the
+    linear algebra's counts: the KKT factorisations (IPOPT's trial factorisations summed over the
+    iterations, the inertia corrections among them) and MUMPS's factor storage (INFO(9),
+    doubles). ``extra``: IPOPT options over the config's (``mu_strategy``)."""
+    import re
+
+    journal = workdir / f"ipopt_{data.n_steps}_{len(list(workdir.glob('ipopt_*')))}.txt"
+    options = {**solver.options, **dict(extra or {}), "output_file": str(journal), "file_print_level": 6}
+    result = solve_once(data, problem, residual_per_node, rate=1, init="linear", settings=settings,
+                        solver=replace(solver, options=options), guess=guess)  # fmt: skip
+    text = journal.read_text()
+    trials = [int(k) for k in re.findall(r"Number of trial factorizations performed: (\d+)", text)]
+    storage = re.findall(r"INFO\(9\)\) = (\d+)", text)
+    journal.unlink()
+    return {
+        "result": result,
+        "factorisations": sum(trials),
+        "inertia": sum(k - 1 for k in trials),
+        "corrected_iterations": sum(k > 1 for k in trials),
+        "factor_doubles": int(storage[-1]) if storage else 0,
+    }
+
+
 def status_note(results: list[SolveResult]) -> str:
     bad = [r.return_status for r in results if r.status != "success"]
     return "" if not bad else f"  [{len(bad)} failed: {bad[0]}]"
@@ -287,6 +318,11 @@ def main() -> None:
     )
     parser.add_argument(
         "--interpreted", action="store_true", help="the stage Functions interpreted (compile.enabled: false)"
+    )
+    parser.add_argument(
+        "--adaptive",
+        action="store_true",
+        help="the scaling solves again with IPOPT's adaptive barrier (mu_strategy adaptive), side by side",
     )
     args = parser.parse_args()
     global COMPILED
@@ -439,11 +475,34 @@ def main() -> None:
                 evals = [eval_seconds(s) for s in made]
             solve = [r.solve_s for r in res]
             it = int(statistics.median(r.iterations for r in res))
+            counts = (
+                factorisations(
+                    d, problem, res_per_node, guess_d, settings=settings, solver=solver, workdir=work
+                )
+                if solver.name == "ipopt"
+                else {}
+            )
+            adaptive: dict[str, Any] = {}
+            if solver.name == "ipopt" and args.adaptive:
+                _, adaptive_runs = timed(
+                    lambda d=d, problem=problem, r=res_per_node, g=guess_d: solve_once(
+                        d, problem, r, rate=1, init="linear", settings=settings, guess=g,
+                        solver=replace(solver, options={**solver.options, "mu_strategy": "adaptive"})),
+                    reps,
+                )  # fmt: skip
+                a = adaptive_runs[-1]
+                adaptive = {
+                    "solve": statistics.median(r.solve_s for r in adaptive_runs), "iters": a.iterations,
+                    "status": a.status, "rel": abs(a.objective - res[-1].objective) / abs(res[-1].objective),
+                    "counts": factorisations(d, problem, res_per_node, guess_d, settings=settings, solver=solver,
+                                             workdir=work, extra={"mu_strategy": "adaptive"}),
+                }  # fmt: skip
             rows.append({
                 "N": d.n_steps, "build": statistics.median(bt.wall), "solve": statistics.median(solve),
                 "build_cpu": statistics.median(bt.cpu), "solve_cpu": statistics.median(st.cpu),
                 "iters": it, "evals": statistics.median(evals), "fit_s": fit_d.solve_s, "fit_it": fit_d.iterations,
                 "note": status_note(res), "peak_mb": peak_memory_mb(), "compile": COMPILE_SECONDS.get(d.source, float("nan")),
+                "counts": counts, "adaptive": adaptive,
             })  # fmt: skip
         print(
             f"\n  {'N':>4s} {'build s':>8s} {'ms/N':>6s} {'solve s':>8s} {'ms/N':>6s} {'iters':>5s} "
@@ -457,6 +516,37 @@ def main() -> None:
                 f"{r['iters']:5d} {r['solve'] / r['iters']:7.3f} {1e3 * r['solve'] / (r['iters'] * n):11.3f} "
                 f"{r['evals']:8.3f} {r['solve'] - r['evals']:16.3f} {r['fit_s']:14.3f} ({r['fit_it']:4d}) {r['build_cpu']:12.3f} {r['solve_cpu']:8.3f} {r['peak_mb']:8.0f} {r['compile']:9.1f}{r['note']}"
             )
+        if any(r["counts"] for r in rows):
+            print(
+                "\n  the KKT factorisations (IPOPT's trial factorisations; an inertia correction is a"
+                " factorisation more),\n  MUMPS's factor storage, and the IPOPT-internal time per"
+                " factorisation:"
+            )
+            print(
+                f"  {'N':>4s} {'iters':>5s} {'factorisations':>14s} {'per iter':>8s} {'inertia corr.':>13s} "
+                f"{'in iters':>8s} {'factor doubles':>14s} {'per node':>8s} {'ms/factorisation':>16s} {'per node':>8s}"
+            )
+            for r in rows:
+                c, n = r["counts"], r["N"]
+                per = 1e3 * (r["solve"] - r["evals"]) / max(c["factorisations"], 1)
+                print(
+                    f"  {n:4d} {r['iters']:5d} {c['factorisations']:14d} {c['factorisations'] / r['iters']:8.2f} "
+                    f"{c['inertia']:13d} {c['corrected_iterations']:8d} {c['factor_doubles']:14d} "
+                    f"{c['factor_doubles'] / n:8.0f} {per:16.2f} {per / n:8.4f}"
+                )
+        if any(r["adaptive"] for r in rows):
+            print("\n  the same solves with IPOPT's adaptive barrier (solver.ipopt.mu_strategy: adaptive):")
+            print(
+                f"  {'N':>4s} {'monotone: iters':>15s} {'solve s':>8s} {'adaptive: iters':>15s} {'solve s':>8s} "
+                f"{'factorisations':>14s} {'rel. objective difference':>26s}"
+            )
+            for r in rows:
+                a = r["adaptive"]
+                print(
+                    f"  {r['N']:4d} {r['iters']:15d} {r['solve']:8.3f} {a['iters']:15d} {a['solve']:8.3f} "
+                    f"{a['counts']['factorisations']:14d} {a['rel']:26.2e}"
+                    + ("" if a["status"] == "success" else f"  [{a['status']}]")
+                )
         logn = np.log([r["N"] for r in rows])
 
         def slope(key: Callable[[dict[str, Any]], float]) -> float:
