@@ -231,14 +231,22 @@ def check_series(x: np.ndarray, rate: float, settings: OutlierSettings) -> Serie
     )
 
 
+def _step_speeds(x: np.ndarray, rate: float, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The frames of the valid samples of ``x`` (offset by ``first``) and the speed (m/s) of each
+    step between consecutive ones (a gap is stepped over: the distance over the gap's time)."""
+    idx = first + np.flatnonzero(np.isfinite(x).all(axis=1))
+    if idx.size < 2:
+        return idx, np.zeros(0)
+    return idx, np.linalg.norm(np.diff(x[idx - first], axis=0), axis=1) * rate / np.diff(idx)
+
+
 def fastest_step(x: np.ndarray, rate: float, first: int, last: int) -> tuple[float, int, int]:
     """The fastest step (m/s) between consecutive valid samples of ``x[first:last + 1]`` (a gap is
     stepped over, its speed the distance over the gap's time) and its two frames; (0, -1, -1)
     without two valid samples."""
-    idx = first + np.flatnonzero(np.isfinite(x[first : last + 1]).all(axis=1))
-    if idx.size < 2:
+    idx, steps = _step_speeds(x[first : last + 1], rate, first)
+    if not steps.size:
         return 0.0, -1, -1
-    steps = np.linalg.norm(np.diff(x[idx], axis=0), axis=1) * rate / np.diff(idx)
     k = int(np.argmax(steps))
     return float(steps[k]), int(idx[k]), int(idx[k + 1])
 
@@ -309,11 +317,8 @@ def remove_outliers(
 
 def _q95_speed(x: np.ndarray, rate: float) -> float:
     """The 95th percentile of a series' step speeds (m/s) between consecutive valid samples."""
-    idx = np.flatnonzero(np.isfinite(x).all(axis=1))
-    if idx.size < 2:
-        return 0.0
-    steps = np.linalg.norm(np.diff(x[idx], axis=0), axis=1) * rate / np.diff(idx)
-    return float(np.quantile(steps, QUANTILE))
+    _, steps = _step_speeds(x, rate)
+    return float(np.quantile(steps, QUANTILE)) if steps.size else 0.0
 
 
 def check_speeds(
