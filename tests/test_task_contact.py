@@ -292,26 +292,9 @@ def test_the_ue_adl_drinking_reach_has_no_wheel() -> None:
     """Issue 29's case: the UE ADL drinking reach (ADL001, window 0.6-1.4 s) lies 2.4 mm RMS from
     a circle of 55.8 mm radius over 138 degrees, which the circle fit alone accepts; its hand
     does not turn with that circle, and the task is refused naming trials.<trial>.task."""
-    import yaml
+    from workflow_util import ue_adl_drinking
 
-    from armocap.config import SCHEMA_PATH, validate_config
-    from workflow_util import REALDATA, real_recordings
-
-    data = REALDATA / "ue_adldatabase"
-    real_recordings(data / "ADL001DR1.csv", data / "ADL001_static.csv")
-    cfg = yaml.safe_load((ROOT / "config" / "examples" / "ue_adl_drinking.yaml").read_text())
-    entry = cfg["trials"]["ue_adl_drinking"]
-    entry["file"], entry["static"]["file"] = str(data / "ADL001DR1.csv"), str(data / "ADL001_static.csv")
-    entry.pop("calibration", None)
-    entry["personalise"] = {"from": "static"}
-    entry["shoulder"] = (
-        {**entry["shoulder"], "centre": "centroid"}
-        if isinstance(entry["shoulder"], dict)
-        else entry["shoulder"]
-    )
-    entry["task"] = {"contact": "wheel"}
-    done = validate_config(cfg, SCHEMA_PATH)
-    trial = TrialConfig.from_dict("ue_adl_drinking", done["trials"]["ue_adl_drinking"], ROOT)
+    trial, done = ue_adl_drinking(task={"contact": "wheel"})
     clean, _ = clean_trial(trial, CleaningSettings.from_dict(done["cleaning"]))
     with pytest.raises(DataError) as err:
         task_record(trial, clean)

@@ -15,13 +15,12 @@ from __future__ import annotations
 import logging
 
 import pytest
-import yaml
 
-from armocap.config import CleaningSettings, TrialConfig, validate_config
+from armocap.config import CleaningSettings
 from armocap.errors import DataError
 from armocap.preprocess.cleaning import clean_trial
-from test_cleaning import ROOT, shipped_settings, shipped_trial
-from workflow_util import REALDATA, real_recordings
+from test_cleaning import shipped_settings, shipped_trial
+from workflow_util import ue_adl_drinking
 
 
 def test_the_shipped_trial_is_upright() -> None:
@@ -56,27 +55,13 @@ def test_a_horizontal_vertical_is_warned_of_naming_the_field(vertical: str, capl
     assert "+y fits the posture better (a warning)" in "\n".join(report.lines())
 
 
-def _ue_adl_drinking(vertical: str) -> TrialConfig:
-    data = REALDATA / "ue_adldatabase"
-    real_recordings(data / "ADL001DR1.csv", data / "ADL001_static.csv")
-    cfg = yaml.safe_load((ROOT / "config" / "examples" / "ue_adl_drinking.yaml").read_text())
-    entry = cfg["trials"]["ue_adl_drinking"]
-    entry["file"], entry["static"]["file"] = str(data / "ADL001DR1.csv"), str(data / "ADL001_static.csv")
-    entry.pop("calibration", None)
-    entry["personalise"] = {"from": "static"}
-    entry["shoulder"] = {**entry["shoulder"], "centre": "centroid"}
-    entry["vertical"] = vertical
-    done = validate_config(cfg, ROOT / "config" / "schema.yaml")
-    return TrialConfig.from_dict("ue_adl_drinking", done["trials"]["ue_adl_drinking"], ROOT), done
-
-
 def test_a_real_z_up_recording_passes_and_its_static_trial_refuses_minus_z(caplog) -> None:
-    trial, done = _ue_adl_drinking("+z")
+    trial, done = ue_adl_drinking(vertical="+z")
     with caplog.at_level(logging.WARNING, logger="armocap"):
         _, report = clean_trial(trial, CleaningSettings.from_dict(done["cleaning"]))
     assert not [r for r in caplog.records if "may be wrong" in r.getMessage()]
     assert report.to_dict()["vertical"]["shoulder_above_elbow_fraction"] == 1.0
-    trial, done = _ue_adl_drinking("-z")
+    trial, done = ue_adl_drinking(vertical="-z")
     with pytest.raises(DataError) as err:
         clean_trial(trial, CleaningSettings.from_dict(done["cleaning"]))
     assert err.value.field == "trials.ue_adl_drinking.vertical, static.file"

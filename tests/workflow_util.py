@@ -86,3 +86,23 @@ def real_recordings(*paths: Path) -> None:
             if os.environ.get("CI"):
                 pytest.fail(f"the real recording {path} is missing (CI must have ../shared/realdata)")
             pytest.skip(f"the real recording {path} is not here")
+
+
+def ue_adl_drinking(**changes):
+    """The UE ADL drinking example's trial on ../shared's ADL001 recordings, cleanable without
+    its calibration stage (the static trial's personalisation, the shoulder labels' centroid),
+    with ``changes`` to its entry: (its TrialConfig, the validated config). Skips, or fails
+    under CI, where the recordings are missing."""
+    from armocap.config import SCHEMA_PATH, TrialConfig, validate_config
+
+    data = REALDATA / "ue_adldatabase"
+    real_recordings(data / "ADL001DR1.csv", data / "ADL001_static.csv")
+    cfg = yaml.safe_load((ROOT / "config" / "examples" / "ue_adl_drinking.yaml").read_text())
+    entry = cfg["trials"]["ue_adl_drinking"]
+    entry["file"], entry["static"]["file"] = str(data / "ADL001DR1.csv"), str(data / "ADL001_static.csv")
+    entry.pop("calibration", None)
+    entry["personalise"] = {"from": "static"}
+    entry["shoulder"] = {**entry["shoulder"], "centre": "centroid"}
+    entry.update(changes)
+    done = validate_config(cfg, SCHEMA_PATH)
+    return TrialConfig.from_dict("ue_adl_drinking", done["trials"]["ue_adl_drinking"], ROOT), done
