@@ -49,6 +49,16 @@ N_CIRCLE = 7
 """Parameters of a contact circle: centre (3), unit axis (3), radius (1)."""
 
 
+def _block(sizes: dict[str, int], block: str, vector: str) -> slice:
+    """The slice of ``block`` in a vector made of ``sizes``' blocks in their order."""
+    start = 0
+    for name, size in sizes.items():
+        if name == block:
+            return slice(start, start + size)
+        start += size
+    raise ValueError(f"{vector} has no block {block!r}; its blocks are {', '.join(sizes)}")
+
+
 @dataclass(frozen=True)
 class Layout:
     """Index bookkeeping of the decision vector, the parameters and the constraints.
@@ -75,6 +85,51 @@ class Layout:
         """``rest`` or ``free`` (:data:`armocap.names.STARTS`)."""
         return "free" if self.free_start else "rest"
 
+    # -- the blocks: the only place that slices x, p and g (the index methods below follow) --
+
+    def x_slice(self, block: str) -> slice:
+        """The block of x: ``u`` (u_1..u_N, 7 N), ``tau`` (tau_0..tau_{N-1}, 7 N), ``q``
+        (q_1..q_N, 36 N), ``sigma`` (the lifted running sums, n_sigma) or ``pi`` (a free
+        start's offset, n_start), in this order; each node's numbers together within a block."""
+        sizes = {"u": N_DOF * self.n, "tau": N_DOF * self.n, "q": N_Q * self.n, "sigma": self.n_sigma, "pi": self.n_start}
+        return _block(sizes, block, "x")
+
+    def p_slice(self, block: str) -> slice:
+        """The block of p: ``q0`` (36), ``mbar`` (3 m (N+1)), ``w`` (m (N+1)), ``inv_eps`` (1),
+        ``shoulder`` (s_0..s_N, 3 (N+1)) and ``p0`` (36) on a moving shoulder, ``circle`` (7) with
+        a contact; a block a layout lacks is empty."""
+        nodes = self.n + 1
+        sizes = {
+            "q0": N_Q,
+            "mbar": 3 * self.n_markers * nodes,
+            "w": self.n_markers * nodes,
+            "inv_eps": 1,
+            "shoulder": 3 * nodes if self.moving else 0,
+            "p0": N_Q if self.moving else 0,
+            "circle": N_CIRCLE if self.contact else 0,
+        }
+        return _block(sizes, block, "p")
+
+    def g_slice(self, block: str, objective: str) -> slice:
+        """The block of g of ``objective``'s NLP: ``stages`` (per node k = 0..N-1 the 36
+        reparametrisation rows, then the 7 rows of eq. 3 at k = 0 and eq. 2 at k = 1..N-1),
+        ``chain`` (the lifted running sums), ``contact`` (2 per node 1..N), ``eq5`` (1, the
+        hard-constraint objectives), in this order."""
+        sizes = {
+            "stages": (N_Q + N_DOF) * self.n,
+            "chain": self.n_sigma,
+            "contact": 2 * self.n if self.contact else 0,
+            "eq5": 1 if objective in GRID_OBJECTIVES else 0,
+        }
+        return _block(sizes, block, "g")
+
+    def eq5_row(self, objective: str) -> int:
+        """The row of eq. 5 in g (``objective`` must have one: the hard-constraint objectives)."""
+        rows = self.g_slice("eq5", objective)
+        if rows.stop == rows.start:
+            raise ValueError(f"the objective {objective!r} has no eq. 5 row")
+        return rows.start
+
     @property
     def n_start(self) -> int:
         """The number of start variables pi: 7 with a free start, else 0."""
@@ -82,66 +137,74 @@ class Layout:
 
     @property
     def n_x(self) -> int:
-        return (2 * N_DOF + N_Q) * self.n + self.n_sigma + self.n_start
+        return self.x_slice("pi").stop
 
     @property
     def n_p(self) -> int:
-        base = N_Q + (3 * self.n_markers + self.n_markers) * (self.n + 1) + 1
-        return base + (3 * (self.n + 1) + N_Q if self.moving else 0) + (N_CIRCLE if self.contact else 0)
+        return self.p_slice("circle").stop
 
     @property
     def circle_offset(self) -> int:
         """Index of the circle's parameters (centre 3, axis 3, radius 1) in p: the last ones."""
-        return self.n_p - N_CIRCLE
+        return self.p_slice("circle").start
 
     def contact_rows(self) -> np.ndarray:
         """(N, 2) rows of g of the contact constraints at nodes 1..N (empty without contact):
         column 0 the point's distance from the circle's plane, column 1 its radial deviation."""
-        if not self.contact:
-            return np.zeros((0, 2), dtype=int)
-        return (N_Q + N_DOF) * self.n + self.n_sigma + np.arange(2 * self.n).reshape(self.n, 2)
+        rows = self.g_slice("contact", "marker_fit")
+        return np.arange(rows.start, rows.stop).reshape(-1, 2)
 
     @property
     def inv_eps_index(self) -> int:
         """Index of 1/epsilon in p (after q_0, the markers and their weights)."""
-        return N_Q + (3 * self.n_markers + self.n_markers) * (self.n + 1)
+        return self.p_slice("inv_eps").start
 
     @property
     def shoulder_offset(self) -> int:
         """Index of s_0 in p (a moving shoulder's parameters follow 1/epsilon)."""
-        return self.inv_eps_index + 1
+        return self.p_slice("shoulder").start
+
+    def _x_index(self, block: str, width: int) -> np.ndarray:
+        sl = self.x_slice(block)
+        return np.arange(sl.start, sl.stop).reshape(-1, width) if width else np.arange(sl.start, sl.stop)
 
     def u_index(self) -> np.ndarray:
         """(N, 7) indices of u_1..u_N in x."""
-        return np.arange(N_DOF * self.n).reshape(self.n, N_DOF)
+        return self._x_index("u", N_DOF)
 
     def tau_index(self) -> np.ndarray:
         """(N, 7) indices of tau_0..tau_{N-1} in x."""
-        return N_DOF * self.n + np.arange(N_DOF * self.n).reshape(self.n, N_DOF)
+        return self._x_index("tau", N_DOF)
 
     def q_index(self) -> np.ndarray:
         """(N, 36) indices of q_1..q_N in x."""
-        return 2 * N_DOF * self.n + np.arange(N_Q * self.n).reshape(self.n, N_Q)
+        return self._x_index("q", N_Q)
 
     def sigma_index(self) -> np.ndarray:
         """(n_sigma,) indices of the running residual sums sigma_1..sigma_N in x (empty if not lifted)."""
-        return (2 * N_DOF + N_Q) * self.n + np.arange(self.n_sigma)
+        return self._x_index("sigma", 0)
 
     def start_index(self) -> np.ndarray:
         """(n_start,) indices of a free start's pi in x, the last ones (empty at rest)."""
-        return (2 * N_DOF + N_Q) * self.n + self.n_sigma + np.arange(self.n_start)
+        return self._x_index("pi", 0)
+
+    def stage_rows(self) -> np.ndarray:
+        """(N, 43) rows of g per node k = 0..N-1: 36 of the reparametrisation, then 7 of eq. 3
+        (k = 0) or eq. 2 (k >= 1)."""
+        rows = self.g_slice("stages", "marker_fit")
+        return np.arange(rows.start, rows.stop).reshape(self.n, N_Q + N_DOF)
 
     def start_rows(self) -> np.ndarray:
         """(7,) rows of g of eq. 3 (at rest or, with a free start, freed by pi)."""
-        return N_Q + np.arange(N_DOF)
+        return self.stage_rows()[0, N_Q:]
 
     def chain_rows(self) -> np.ndarray:
         """(n_sigma,) rows of g of the running-sum constraints (empty if not lifted)."""
-        return (N_Q + N_DOF) * self.n + np.arange(self.n_sigma)
+        rows = self.g_slice("chain", "marker_fit")
+        return np.arange(rows.start, rows.stop)
 
     def n_g(self, objective: str) -> int:
-        contact = 2 * self.n if self.contact else 0
-        return (N_Q + N_DOF) * self.n + self.n_sigma + contact + (1 if objective in GRID_OBJECTIVES else 0)
+        return self.g_slice("eq5", objective).stop
 
     def pack_x(
         self,
@@ -301,8 +364,8 @@ def _contact_rows(
     c_point = np.asarray(mech.marker_matrix[3 * j : 3 * j + 3])  # (3, 36)
     cols = np.flatnonzero(np.abs(c_point).sum(axis=0))  # the hand body's coordinates
     c_dm = ca.DM(c_point)
-    off = lay.circle_offset
-    centre, axis, radius = p[off : off + 3], p[off + 3 : off + 6], p[off + 6]
+    circle = p[lay.p_slice("circle")]  # centre (3), unit axis (3), radius (1)
+    centre, axis, radius = circle[:3], circle[3:6], circle[6]
     pts = ca.mtimes(c_dm, q_free) - ca.repmat(centre, 1, n)  # (3, N): p_k - c
     plane = ca.mtimes(axis.T, pts)  # (1, N)
     radial = (ca.sum1(pts**2) - radius**2) / (2.0 * radius)  # (1, N)
@@ -386,26 +449,23 @@ def build_problem(
     p = ca.MX.sym("p", lay.n_p)
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", n_g)
-    u = ca.reshape(x[: N_DOF * n], N_DOF, n)  # column k = u_{k+1}
-    tau = ca.reshape(x[N_DOF * n : 2 * N_DOF * n], N_DOF, n)  # column k = tau_k
-    q_free = ca.reshape(x[2 * N_DOF * n : (2 * N_DOF + N_Q) * n], N_Q, n)  # column k = q_{k+1}
+    u = ca.reshape(x[lay.x_slice("u")], N_DOF, n)  # column k = u_{k+1}
+    tau = ca.reshape(x[lay.x_slice("tau")], N_DOF, n)  # column k = tau_k
+    q_free = ca.reshape(x[lay.x_slice("q")], N_Q, n)  # column k = q_{k+1}
     # the running residual sums sigma_1..sigma_N (lifted eq. 5 only), before a free start's pi
-    sigma = x[(2 * N_DOF + N_Q) * n : (2 * N_DOF + N_Q) * n + lay.n_sigma]
-    q0 = p[:N_Q]
-    off = N_Q
-    mbar = ca.reshape(p[off : off + 3 * m * (n + 1)], 3 * m, n + 1)
-    off += 3 * m * (n + 1)
-    w = ca.reshape(p[off : off + m * (n + 1)], m, n + 1)
+    sigma = x[lay.x_slice("sigma")]
+    q0 = p[lay.p_slice("q0")]
+    mbar = ca.reshape(p[lay.p_slice("mbar")], 3 * m, n + 1)
+    w = ca.reshape(p[lay.p_slice("w")], m, n + 1)
     inv_eps = p[lay.inv_eps_index]
     if mech.moving:  # the shoulder path s_0..s_N and p_0 are parameters
-        off = lay.shoulder_offset
-        s_path = ca.reshape(p[off : off + 3 * (n + 1)], 3, n + 1)
-        start_extra = [q0, p[off + 3 * (n + 1) : off + 3 * (n + 1) + N_Q]]
+        s_path = ca.reshape(p[lay.p_slice("shoulder")], 3, n + 1)
+        start_extra = [q0, p[lay.p_slice("p0")]]
     else:  # ignored by the fixed shoulder's F_d
         s_path = ca.DM(np.tile(mech.shoulder_point[:, None], (1, n + 1)))
         start_extra = [q0]
     q_all = ca.horzcat(q0, q_free)  # columns q_0..q_N
-    lam_st = ca.reshape(lam_g[: (N_Q + N_DOF) * n], N_Q + N_DOF, n)
+    lam_st = ca.reshape(lam_g[lay.g_slice("stages", objective)], N_Q + N_DOF, n)
 
     # stage evaluations (mapped SX Functions)
     z_rep = ca.vertcat(q_all[:, :n], q_all[:, 1:], u)
@@ -417,7 +477,7 @@ def build_problem(
     h_start = stage["start_hess"](z_start, lam_st[N_Q:, 0], *start_extra)
     c_start_value = stage["start_value"](z_start, *start_extra)
     if lay.free_start:  # eq. 3 / h - pi: the start's offset from rest is free
-        pi = x[int(lay.start_index()[0]) :]
+        pi = x[lay.x_slice("pi")]
         c_start, c_start_value = c_start - pi, c_start_value - pi
     z_del = ca.vertcat(q_all[:, : n - 1], q_all[:, 1:n], q_all[:, 2:], tau[:, : n - 1], tau[:, 1:])
     c_del, j_del = stage["del"].map(n - 1)(z_del)
@@ -441,8 +501,8 @@ def build_problem(
     col_start = np.hstack([qi[1], ti[0]])[None, :]
     kd = np.arange(1, n)
     col_del = np.hstack([qi[kd - 1], qi[kd], qi[kd + 1], ti[kd - 1], ti[kd]])
-    row_rep = (N_Q + N_DOF) * ks[:, None] + np.arange(N_Q)[None, :]
-    row_dyn = (N_Q + N_DOF) * np.arange(n)[:, None] + N_Q + np.arange(N_DOF)[None, :]
+    row_rep = lay.stage_rows()[:, :N_Q]
+    row_dyn = lay.stage_rows()[:, N_Q:]
 
     # marker residual sum S and its derivatives (node 0's pose is fixed)
     c_m = ca.DM(mech.marker_matrix)
@@ -452,13 +512,13 @@ def build_problem(
     s_sum = ca.sum2(s_node)
     grad_s_q = 2.0 * ca.mtimes(c_m.T, w3 * d)[:, 1:]  # dS/dq_k, k = 1..N
     if lift:  # node k's marker Hessian weighs with minus its running-sum multiplier
-        lam_chain = lam_g[lay.chain_rows()[0] : lay.chain_rows()[-1] + 1]
+        lam_chain = lam_g[lay.g_slice("chain", objective)]
         mh = stage["marker_hess"].map(n)(w[:, 1:] * ca.repmat(-lam_chain.T, m, 1))
     else:
         mh = stage["marker_hess"].map(n)(w[:, 1:])
 
     # Jacobian of g
-    jac = _Assembler((N_Q + N_DOF) * n, lay.n_x, upper=False)
+    jac = _Assembler(lay.g_slice("stages", objective).stop, lay.n_x, upper=False)
     jac.add(j_rep, stage["rep"].sparsity_out(1), row_rep, col_rep)
     jac.add(j_start, stage["start"].sparsity_out(1), row_dyn[:1], col_start)
     jac.add(j_del, stage["del"].sparsity_out(1), row_dyn[1:], col_del)
@@ -531,7 +591,7 @@ def build_problem(
     if objective == "marker_fit":
         marker_scale = lam_f
     elif hard:
-        marker_scale = None if lift else lam_g[n_g - 1] * inv_eps  # lifted: the weights are in mh
+        marker_scale = None if lift else lam_g[lay.eq5_row(objective)] * inv_eps  # lifted: the weights are in mh
     else:
         marker_scale = None
     hm = _Assembler(lay.n_x, lay.n_x, upper=True)
@@ -563,7 +623,7 @@ def constraint_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     lbg = np.zeros(n_g)
     ubg = np.zeros(n_g)
     if problem.objective in GRID_OBJECTIVES:
-        lbg[-1] = -np.inf
+        lbg[problem.layout.eq5_row(problem.objective)] = -np.inf
     return lbg, ubg
 
 
