@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import multiprocessing
 import os
 import platform
 import statistics
@@ -61,7 +62,9 @@ from armocap.ocp.guess import included_nodes, initial_guess
 from armocap.ocp.problem import Problem, build_problem
 from armocap.ocp.solver import OCPSettings, SolveResult, SolverSettings, epsilon_for, run_solve
 from armocap.ocp.stages import compile_stages
-from armocap.ocp.steps import TrialData, load_trial_data, marker_fit_step, trial_mechanics
+from armocap.ocp.horizon import HorizonSettings, cut_nodes, split_windows
+from armocap.ocp.steps import TrialData, load_trial_data, marker_fit_step, solve_step, trial_mechanics
+from armocap.ocp.windowed import stitch_marker_fit, stitch_solve, window_data, window_outputs, window_part
 from armocap.preprocess.cleaning import clean_trial
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -283,6 +286,72 @@ def factorisations(
     }
 
 
+_JOB: dict[str, Any] = {}
+"""What the forked window jobs of :func:`windowed_run` read: the trial, its windows, the settings."""
+
+
+def _window_job(index: int) -> tuple[dict[str, Any], dict[str, Any], float]:
+    """One window's marker fit (``_JOB['fits']`` unset) or min. torque change solve at n = 1, as
+    the rules marker_fit_window and solve_window run it: (table, stats, seconds of the job)."""
+    t0 = time.perf_counter()
+    w = _JOB["windows"][index]
+    wd = window_data(_JOB["data"], w)
+    if "fits" not in _JOB:
+        table, stats, result = marker_fit_step(wd, settings=_JOB["settings"], solver=_JOB["solver"], trial=TRIAL)
+    else:
+        residual = np.asarray(_JOB["fits"][index]["residual_per_node"])
+        table, stats, result = solve_step(
+            wd, residual, objective="min_torque_change", init="linear", rate=1,
+            settings=_JOB["settings"], solver=_JOB["solver"], trial=TRIAL,
+        )  # fmt: skip
+    table, stats = window_outputs(table, stats, result, w, _JOB["horizon"])
+    return table, stats, time.perf_counter() - t0
+
+
+def windowed_run(
+    d: TrialData, horizon: HorizonSettings, settings: OCPSettings, solver: SolverSettings, workers: int
+) -> dict[str, Any]:
+    """The windowed marker fit and min. torque change (n = 1) of ``d``: each window a forked
+    process on ``workers`` cores (as Snakemake runs the window jobs), then the stitch."""
+    windows = split_windows(d.n_steps, horizon)
+    _JOB.clear()
+    _JOB.update(data=d, windows=windows, settings=settings, solver=solver, horizon=horizon)
+    ctx = multiprocessing.get_context("fork")
+    out: dict[str, Any] = {"windows": len(windows)}
+    for kind in ("fit", "solve"):
+        t0 = time.perf_counter()
+        with ctx.Pool(workers) as pool:
+            jobs = pool.map(_window_job, range(len(windows)), chunksize=1)
+        wall = time.perf_counter() - t0
+        parts = [window_part(t, s, w, trial=TRIAL) for (t, s, _), w in zip(jobs, windows)]
+        t0 = time.perf_counter()
+        if kind == "fit":
+            _, stats, result = stitch_marker_fit(d, parts, settings=settings, solver=solver, horizon=horizon, trial=TRIAL)
+            _JOB["fits"] = [s for _, s, _ in jobs]
+            fit_stats = stats
+        else:
+            _, stats, result = stitch_solve(
+                d, parts, np.asarray(fit_stats["residual_per_node"]), objective="min_torque_change",
+                init="linear", rate=1, settings=settings, solver=solver, horizon=horizon, trial=TRIAL,
+            )  # fmt: skip
+        out[kind] = {
+            "wall": wall + time.perf_counter() - t0, "jobs": [j for _, _, j in jobs], "stats": stats,
+            "result": result, "iters": [p.stats["iterations"] for p in parts],
+        }  # fmt: skip
+    out["cuts"] = cut_nodes(windows)
+    return out
+
+
+def centre_difference_mm(mech: Any, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+    """(N+1,) the largest joint-centre distance (mm) of two trajectories per node."""
+    d = ((q_a - q_b) @ np.asarray(mech.joint_centre_matrix).T).reshape(len(q_a), 3, 3)
+    return 1000.0 * np.linalg.norm(d, axis=2).max(axis=1)
+
+
+def rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else float("nan")
+
+
 def status_note(results: list[SolveResult]) -> str:
     bad = [r.return_status for r in results if r.status != "success"]
     return "" if not bad else f"  [{len(bad)} failed: {bad[0]}]"
@@ -319,6 +388,12 @@ def main() -> None:
     parser.add_argument(
         "--interpreted", action="store_true", help="the stage Functions interpreted (compile.enabled: false)"
     )
+    parser.add_argument(
+        "--horizon",
+        default="200,40",
+        help="the scaling solves again windowed, MAX_NODES,OVERLAP (ocp.horizon), on --workers cores; none: skip",
+    )
+    parser.add_argument("--workers", type=int, default=2, help="parallel window jobs of the windowed solves")
     parser.add_argument(
         "--adaptive",
         action="store_true",
@@ -502,7 +577,7 @@ def main() -> None:
                 "build_cpu": statistics.median(bt.cpu), "solve_cpu": statistics.median(st.cpu),
                 "iters": it, "evals": statistics.median(evals), "fit_s": fit_d.solve_s, "fit_it": fit_d.iterations,
                 "note": status_note(res), "peak_mb": peak_memory_mb(), "compile": COMPILE_SECONDS.get(d.source, float("nan")),
-                "counts": counts, "adaptive": adaptive,
+                "counts": counts, "adaptive": adaptive, "data": d, "single": res[-1],
             })  # fmt: skip
         print(
             f"\n  {'N':>4s} {'build s':>8s} {'ms/N':>6s} {'solve s':>8s} {'ms/N':>6s} {'iters':>5s} "
@@ -547,6 +622,51 @@ def main() -> None:
                     f"{a['counts']['factorisations']:14d} {a['rel']:26.2e}"
                     + ("" if a["status"] == "success" else f"  [{a['status']}]")
                 )
+        if args.horizon != "none":
+            max_nodes, overlap = (int(v) for v in args.horizon.split(","))
+            horizon = HorizonSettings(max_nodes, overlap)
+            print(
+                f"\n  windowed horizons (ocp.horizon max_nodes {max_nodes}, overlap {overlap}): the windows' "
+                f"marker fits, then their solves, as {args.workers} parallel jobs, then the stitch; against"
+                f" one horizon's answer above   [load {load()}]"
+            )
+            print(
+                f"  {'N':>4s} {'windows':>7s} {'fit wall s':>10s} {'solve wall s':>12s} {'window jobs s':>20s} "
+                f"{'iters':>12s} {'one horizon s':>13s} {'speed-up':>8s} {'away: RMS mm':>12s} {'max':>6s} "
+                f"{'at cuts: RMS':>12s} {'max':>6s} {'cut jump mm':>11s} {'objective':>10s}"
+            )
+            for r in rows:
+                d = r["data"]
+                runs = repeats if d.n_steps < 400 else min(repeats, 3)
+                win = [windowed_run(d, horizon, settings, solver, args.workers) for _ in range(runs)]
+                last = win[-1]
+                diff = centre_difference_mm(d.mech, last["solve"]["result"].q, r["single"].q)
+                near = np.zeros(d.n_steps + 1, dtype=bool)
+                for c in last["cuts"]:
+                    near[max(0, c - 5) : c + 5] = True
+                st = last["solve"]["stats"]
+                solve_wall = statistics.median(w["solve"]["wall"] for w in win)
+                r["windowed"] = solve_wall
+                jobs = last["solve"]["jobs"]
+                rel = st["objective_without_cuts"] / r["single"].objective - 1.0
+                print(
+                    f"  {d.n_steps:4d} {last['windows']:7d} {statistics.median(w['fit']['wall'] for w in win):10.3f} "
+                    f"{solve_wall:12.3f} {min(jobs):9.2f}..{max(jobs):<9.2f} "
+                    f"{min(last['solve']['iters']):5d}..{max(last['solve']['iters']):<5d} {r['solve'] + r['build']:13.3f} "
+                    f"{(r['solve'] + r['build']) / solve_wall:8.2f} {rms(diff[~near]):12.3f} {diff[~near].max(initial=0):6.2f} "
+                    f"{rms(diff[near]):12.3f} {diff[near].max(initial=0):6.2f} {st['max_cut_joint_centre_jump_mm']:11.3f} "
+                    f"{100 * rel:+9.2f}%" + ("" if st["status"] == "success" else f"  [{st['status']}: {st['return_status'][:60]}]")
+                )
+            print(
+                "  (wall: the parallel window jobs and the stitch, medians of"
+                f" {repeats} runs ({min(repeats, 3)} at N > 400); one horizon: build + solve of the table above;"
+                " away / at cuts: the joint centres' largest distance per node from one horizon's answer, at the nodes"
+                " more than / within 5 of a cut; cut jump: the two windows' disagreement at a cut;"
+                " objective: the windows' min. torque change without the change across the cuts, against one horizon's)"
+            )
+            logw = np.log([r["N"] for r in rows])
+            fit = float(np.polyfit(logw, np.log([r["windowed"] for r in rows]), 1)[0])
+            print(f"  log-log slope of the windowed solve's wall time in N: {fit:.2f}")
         logn = np.log([r["N"] for r in rows])
 
         def slope(key: Callable[[dict[str, Any]], float]) -> float:

@@ -924,6 +924,28 @@ properties:
         type: string
         enum: [rest, free]
         default: rest
+      horizon:
+        description: >
+          windowed horizons for long recordings (docs/method.md#windowed-horizons): a window of
+          more than max_nodes nodes is split into overlapping horizons of at most max_nodes
+          nodes, neighbours sharing at least overlap nodes, each fitted and solved as its own job
+          (its start free, its epsilon from its own marker fit) and stitched at the middle of each
+          overlap; null (the default): one horizon, whatever the length
+        type: [object, "null"]
+        additionalProperties: false
+        required: [max_nodes, overlap]
+        properties:
+          max_nodes:
+            description: the most nodes (samples) of one horizon
+            type: integer
+            minimum: 20
+          overlap:
+            description: >
+              the fewest nodes two neighbouring horizons share (at most max_nodes / 2; at least
+              twice the largest grid rate keeps every kept node before a window's last included one)
+            type: integer
+            minimum: 2
+        default: null
       weights:
         description: >
           the markers' weights in the marker fit and eq. 5 of the trials' own grid

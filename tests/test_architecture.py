@@ -202,7 +202,10 @@ def test_the_import_cache_gives_the_same_hashes_and_follows_edits(
 def test_every_rule_hashes_its_own_script() -> None:
     """Each rule with a script passes ``code=script_code("<that script>")``: no list by hand."""
     rules = ROOT.glob("workflow/rules/*.smk")
-    blocks = [b for f in rules for b in re.split(r"(?m)^(?=rule )", f.read_text()) if b.startswith("rule ")]
+    blocks = [  # a checkpoint is a rule too
+        b for f in rules for b in re.split(r"(?m)^(?=rule |checkpoint )", f.read_text())
+        if b.startswith(("rule ", "checkpoint "))
+    ]  # fmt: skip
     checked = set()  # calibrate and calibrate_subject run one script
     for block in blocks:
         script = re.search(r'script:\s*\n\s*"\.\./scripts/(\w+)\.py"', block)

@@ -35,6 +35,7 @@ from armocap.names import (
     SOLVERS,
     STARTS,
 )
+from armocap.ocp.horizon import HorizonSettings
 from armocap.ocp.solver import OCPSettings, SolverSettings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -257,6 +258,7 @@ def wrong_value(node: dict):
 # is the first error
 ABSENT = {
     "static": {"file": "data/raw/steering_quarter_turn.csv", "window": [0.0, 0.1]},
+    "horizon": {"max_nodes": 200, "overlap": 40},  # ocp.horizon: null
     "upper_arm": ["A1", "A2", "A3"],
     "forearm": ["F1", "F2", "F3"],
     "hand": ["H1", "H2", "H3"],
@@ -294,6 +296,8 @@ def set_path(config: dict, path: tuple, value) -> None:
         if isinstance(node, dict):
             absent = ABSENT_AT.get((path[i - 1] if i else None, part), ABSENT.get(part, {}))
             child = node.setdefault(part, copy.deepcopy(absent))
+            if child is None:  # a null default (ocp.horizon): its valid object form
+                child = node[part] = copy.deepcopy(absent)
             if isinstance(child, str) and isinstance(path[i + 1], str):  # a marker's short form
                 child = node[part] = (
                     copy.deepcopy(OBJECT_FORM[part]) if part in OBJECT_FORM else {"label": child}
@@ -481,6 +485,10 @@ def test_settings_built_from_the_schema_hold_its_defaults() -> None:
     # ocp.start is a trial's (trials.<trial>.start overrides it): the rules of the fits receive
     # each trial's effective start alone, as a param, and every stats.json records it as "start"
     assert expected_ocp.pop("start") == "rest"
+    # ocp.horizon is how a trial is split (armocap.ocp.horizon.HorizonSettings), not a setting of
+    # any one problem: a window's stats.json records it under "horizon"
+    assert expected_ocp.pop("horizon") is None
+    assert HorizonSettings.from_config(None) == HorizonSettings() and not HorizonSettings().windowed
     assert dataclasses.asdict(ocp) == expected_ocp
     cleaning = CleaningSettings.default()
     expected = _property_defaults("cleaning")

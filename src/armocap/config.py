@@ -352,7 +352,21 @@ def validate_config(
             )
         _check_lever_markers(name, trial, config, file)
     _check_levers(config, file)
+    _check_horizon(config, file)
     return config
+
+
+def _check_horizon(config: Mapping[str, Any], file: str | None) -> None:
+    """``ocp.horizon``'s overlap against its max_nodes (docs/method.md#windowed-horizons; the
+    schema bounds each alone): every window must keep nodes of its own between two half overlaps."""
+    horizon = config["ocp"].get("horizon")
+    if horizon is not None and horizon["overlap"] > horizon["max_nodes"] // 2:
+        raise ConfigError(
+            f"overlap {horizon['overlap']} nodes is more than half of max_nodes {horizon['max_nodes']} "
+            f"(at most {horizon['max_nodes'] // 2}), so that every window keeps nodes of its own",
+            file=file,
+            field="ocp.horizon.overlap",
+        )
 
 
 def _label_lists(trial: Mapping[str, Any]) -> list[tuple[str, list[str]]]:

@@ -154,6 +154,7 @@ SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 # (it runs Snakemake itself) and the quick truth and cluster figures.
 localrules:
     all,
+    horizons,
     benchmark,
     summary,
     study,
@@ -175,6 +176,7 @@ wildcard_constraints:
     objective=one_of(GRID_OBJECTIVES),
     init=one_of(INITS),
     rate=r"[1-9][0-9]*",
+    window=r"[0-9]+",
 
 
 # the parsed imports behind the code hashes, kept between runs (keyed by each file's text)
@@ -507,6 +509,38 @@ def solve_priority(wildcards):
 def variant_dir(trial, variant=BASE):
     """Where a variant's marker fit and solves live: the trial's own results for the base."""
     return f"results/{trial}" if variant == BASE else f"results/{trial}/variants/{variant}"
+
+
+HORIZON = config["ocp"]["horizon"]
+
+
+def horizons_input(wildcards):
+    """The trial's horizons.json where ocp.horizon is set (docs/method.md#windowed-horizons)."""
+    return [] if HORIZON is None else [f"results/{wildcards.trial}/horizons.json"]
+
+
+def trial_windows(trial):
+    """The indices of a windowed trial's windows, [] for one horizon (ocp.horizon null, or a
+    window within max_nodes); waits for the checkpoint horizons, which counts them."""
+    if HORIZON is None:
+        return []
+    record = json.loads(Path(checkpoints.horizons.get(trial=trial).output[0]).read_text())
+    return list(range(len(record["windows"]))) if len(record["windows"]) > 1 else []
+
+
+def window_files(kind, name):
+    """An input function: the file ``name`` of each window of the marker fit (``kind``
+    marker_fit) or of the solve (``solve``) the job stitches; none for one horizon."""
+
+    def files(wildcards):
+        base = variant_dir(wildcards.trial, getattr(wildcards, "variant", BASE))
+        if kind == "solve":
+            base = f"{base}/solves/{wildcards.objective}/{wildcards.init}/n{wildcards.rate}"
+        else:
+            base = f"{base}/marker_fit"
+        return [f"{base}/windows/w{i}/{name}" for i in trial_windows(wildcards.trial)]
+
+    return files
 
 
 def solve_dir(trial, objective, init, rate, variant=BASE):

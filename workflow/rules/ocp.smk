@@ -1,4 +1,26 @@
-# Optimal control: the marker fit that derives epsilon, then one job per grid solve.
+# Optimal control: the marker fit that derives epsilon, then one job per grid solve. With
+# ocp.horizon a long window is split into overlapping horizons (docs/method.md#windowed-horizons):
+# each window's marker fit and solves are jobs of their own, and the trial's marker fit and solves
+# stitch them (the checkpoint horizons tells the DAG how many windows a trial has).
+
+
+checkpoint horizons:
+    """The trial's horizons under ocp.horizon: one, or overlapping windows of at most max_nodes."""
+    input:
+        clean="results/{trial}/markers_clean.tsv",
+    output:
+        "results/{trial}/horizons.json",
+    log:
+        "results/{trial}/logs/horizons.log",
+    conda:
+        ARMOCAP_ENV
+    params:
+        trial="{trial}",
+        horizon=config["ocp"]["horizon"],
+        rates=GRID["rates"],
+        code=script_code("horizons"),
+    script:
+        "../scripts/horizons.py"
 
 
 rule marker_fit:
@@ -9,6 +31,9 @@ rule marker_fit:
         ik="results/{trial}/ik.tsv",
         task=lambda w: task_input(w),
         stages="results/{trial}/stages",
+        horizons=horizons_input,
+        window_trajectories=window_files("marker_fit", "trajectory.tsv"),
+        window_stats=window_files("marker_fit", "stats.json"),
     output:
         trajectory="results/{trial}/marker_fit/trajectory.tsv",
         stats="results/{trial}/marker_fit/stats.json",
@@ -36,6 +61,24 @@ rule marker_fit:
         "../scripts/marker_fit.py"
 
 
+use rule marker_fit as marker_fit_window with:
+    # One window of a windowed trial's marker fit (docs/method.md#windowed-horizons).
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+        task=lambda w: task_input(w),
+        stages="results/{trial}/stages",
+        horizons="results/{trial}/horizons.json",
+    output:
+        trajectory="results/{trial}/marker_fit/windows/w{window}/trajectory.tsv",
+        stats="results/{trial}/marker_fit/windows/w{window}/stats.json",
+    log:
+        "results/{trial}/logs/marker_fit/w{window}.log",
+    benchmark:
+        "results/{trial}/benchmarks/marker_fit/w{window}.tsv"
+
+
 use rule marker_fit as marker_fit_variant with:
     # A variant's own marker fit (its levers: contact, weights, marker set) and so its epsilon.
     output:
@@ -56,6 +99,24 @@ use rule marker_fit as marker_fit_variant with:
         code=script_code("marker_fit"),
 
 
+use rule marker_fit_variant as marker_fit_variant_window with:
+    # One window of a variant's windowed marker fit.
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+        task=lambda w: task_input(w),
+        stages="results/{trial}/stages",
+        horizons="results/{trial}/horizons.json",
+    output:
+        trajectory="results/{trial}/variants/{variant}/marker_fit/windows/w{window}/trajectory.tsv",
+        stats="results/{trial}/variants/{variant}/marker_fit/windows/w{window}/stats.json",
+    log:
+        "results/{trial}/logs/variants/{variant}/marker_fit/w{window}.log",
+    benchmark:
+        "results/{trial}/benchmarks/variants/{variant}/marker_fit/w{window}.tsv"
+
+
 rule solve:
     """One DMOCC solve of the grid: objective x initial guess x measurement rate n."""
     input:
@@ -65,6 +126,9 @@ rule solve:
         task=lambda w: task_input(w),
         stages="results/{trial}/stages",
         marker_fit="results/{trial}/marker_fit/stats.json",
+        horizons=horizons_input,
+        window_trajectories=window_files("solve", "trajectory.tsv"),
+        window_stats=window_files("solve", "stats.json"),
     output:
         trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
         stats="results/{trial}/solves/{objective}/{init}/n{rate}/stats.json",
@@ -98,6 +162,25 @@ rule solve:
         "../scripts/solve.py"
 
 
+use rule solve as solve_window with:
+    # One window of a windowed trial's solve, against the same window's marker fit.
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+        task=lambda w: task_input(w),
+        stages="results/{trial}/stages",
+        marker_fit="results/{trial}/marker_fit/windows/w{window}/stats.json",
+        horizons="results/{trial}/horizons.json",
+    output:
+        trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/windows/w{window}/trajectory.tsv",
+        stats="results/{trial}/solves/{objective}/{init}/n{rate}/windows/w{window}/stats.json",
+    log:
+        "results/{trial}/logs/solves/{objective}_{init}_n{rate}_w{window}.log",
+    benchmark:
+        "results/{trial}/benchmarks/solves/{objective}_{init}_n{rate}_w{window}.tsv"
+
+
 use rule solve as solve_variant with:
     # One solve of a variant, against its own marker fit's epsilon and weights.
     input:
@@ -107,6 +190,9 @@ use rule solve as solve_variant with:
         task=lambda w: task_input(w),
         stages="results/{trial}/stages",
         marker_fit="results/{trial}/variants/{variant}/marker_fit/stats.json",
+        horizons=horizons_input,
+        window_trajectories=window_files("solve", "trajectory.tsv"),
+        window_stats=window_files("solve", "stats.json"),
     output:
         trajectory="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
         stats="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/stats.json",
@@ -122,3 +208,22 @@ use rule solve as solve_variant with:
         ocp=ocp_params(),
         solver=active_solver(),
         code=script_code("solve"),
+
+
+use rule solve_variant as solve_variant_window with:
+    # One window of a variant's windowed solve, against the same window of its marker fit.
+    input:
+        model="results/{trial}/model.json",
+        clean="results/{trial}/markers_clean.tsv",
+        ik="results/{trial}/ik.tsv",
+        task=lambda w: task_input(w),
+        stages="results/{trial}/stages",
+        marker_fit="results/{trial}/variants/{variant}/marker_fit/windows/w{window}/stats.json",
+        horizons="results/{trial}/horizons.json",
+    output:
+        trajectory="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/windows/w{window}/trajectory.tsv",
+        stats="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/windows/w{window}/stats.json",
+    log:
+        "results/{trial}/logs/variants/{variant}/solves/{objective}_{init}_n{rate}_w{window}.log",
+    benchmark:
+        "results/{trial}/benchmarks/variants/{variant}/solves/{objective}_{init}_n{rate}_w{window}.tsv"

@@ -49,11 +49,15 @@ from armocap.model.arm import N_DOF, N_Q
 from armocap.names import INITS
 
 
-def included_nodes(n_steps: int, rate: int) -> np.ndarray:
-    """Nodes k = 0, n, 2n, ... <= N that enter eq. 5 at measurement rate n (every n-th sample)."""
+def included_nodes(n_steps: int, rate: int, node_offset: int = 0) -> np.ndarray:
+    """Nodes k = 0, n, 2n, ... <= N that enter eq. 5 at measurement rate n (every n-th sample).
+
+    ``node_offset``: the trial's node of a horizon's node 0 (a window of a windowed horizon,
+    docs/method.md#windowed-horizons): the local nodes whose trial node is a multiple of n, so
+    that every window keeps the trial's phase."""
     if rate < 1:
         raise ValueError(f"the rate n must be at least 1, got {rate}")
-    return np.arange(0, n_steps + 1, rate)
+    return np.arange((-int(node_offset)) % rate, n_steps + 1, rate)
 
 
 def target_poses(ik_q: np.ndarray, nodes: np.ndarray, init: str) -> np.ndarray:
@@ -159,11 +163,16 @@ def initial_guess(
     *,
     u_bound: float | None,
     shoulder: np.ndarray | None = None,
+    node_offset: int = 0,
 ) -> Guess:
     """The ``init`` guess at measurement rate n = ``rate`` from the IK poses (N+1, 36), within
     the NLP's bound |u_i| <= ``u_bound`` (``ocp.u_bound``; None for none), on the shoulder path
-    ``shoulder`` (N+1, 3; None for a fixed shoulder): the same s as the IK poses'."""
-    nodes = included_nodes(ik_q.shape[0] - 1, rate)
+    ``shoulder`` (N+1, 3; None for a fixed shoulder): the same s as the IK poses'.
+    ``node_offset``: a window's first node in the trial (:func:`included_nodes`); the window's
+    start pose anchors the guess whether or not its node is included."""
+    nodes = included_nodes(ik_q.shape[0] - 1, rate, node_offset)
+    if nodes[0] != 0:
+        nodes = np.concatenate([[0], nodes])
     targets = target_poses(ik_q, nodes, init)
     targets[0] = q0  # the start pose is the personalised one (eq. 3)
     return projected_guess(mech, q0, targets, u_bound=u_bound, shoulder=shoulder)

@@ -287,13 +287,13 @@ def sqp_hessian(
     lam = lam_g
     if problem.objective in GRID_OBJECTIVES and multiplier_floor > 0:
         inv_eps = p[lay.inv_eps_index]  # not the last parameter on a moving shoulder
-        n_g = lam_g.numel()
         if lay.n_sigma:
-            rows = lay.chain_rows()
-            lo, hi = int(rows[0]), int(rows[-1]) + 1
-            lam = ca.vertcat(lam_g[:lo], ca.fmin(lam_g[lo:hi], -multiplier_floor * inv_eps), lam_g[hi:])
+            rows = lay.g_slice("chain", problem.objective)
+            lo, hi = rows.start, rows.stop
+            lam = ca.vertcat(lam_g[:lo], ca.fmin(lam_g[rows], -multiplier_floor * inv_eps), lam_g[hi:])
         else:
-            lam = ca.vertcat(lam_g[: n_g - 1], ca.fmax(lam_g[n_g - 1], multiplier_floor))
+            row = lay.eq5_row(problem.objective)
+            lam = ca.vertcat(lam_g[:row], ca.fmax(lam_g[row], multiplier_floor), lam_g[row + 1 :])
     upper = h(x, p, lam_f, lam)
     extra = start_curvature(problem, torques_bounded)
     if extra is not None:  # diagonal: the strict upper triangle below is unchanged
@@ -459,6 +459,7 @@ def run_solve(
     build_s: float = 0.0,
     shoulder: np.ndarray | None = None,
     circle: Any = None,
+    node_offset: int = 0,
 ) -> SolveResult:
     """Solve ``problem`` once; never raises for a solver failure (status 'failed').
 
@@ -469,10 +470,13 @@ def run_solve(
 
     The problem's start (``problem.start``) decides the re-check: at rest |eq. 3| counts with
     |eq. 2| (``max_del_residual``); with a free start eq. 3 holds nothing, so it does not count,
-    and its left-hand side is recorded (``eq3_residual``) as the start momentum found."""
+    and its left-hand side is recorded (``eq3_residual``) as the start momentum found.
+
+    ``node_offset``: the trial's node of the horizon's node 0 (a window,
+    docs/method.md#windowed-horizons), which keeps the included nodes in the trial's phase."""
     lay = problem.layout
     n = lay.n
-    nodes = included_nodes(n, rate)
+    nodes = included_nodes(n, rate, node_offset)
     w = fit_weights(mech, mbar, nodes)
     hard = problem.objective in GRID_OBJECTIVES
     path = mech.shoulder_path(shoulder, n + 1)

@@ -65,6 +65,15 @@ class TrialData:
     contact: tuple[str, Any] | None = None  # (the hand marker, its Circle): the task contact
     stages: dict[str, Any] | None = None  # compiled stage Functions (armocap.ocp.stages); None: interpreted
     start: str = "rest"  # the window's start (docs/method.md#at-rest-start): rest (eq. 3) or free
+    # a window of a windowed horizon (docs/method.md#windowed-horizons): its first node in the
+    # trial, and its start pose (None: the personalised pose model.q0, the trial's node 0)
+    node_offset: int = 0
+    start_pose: np.ndarray | None = None
+
+    @property
+    def q0(self) -> np.ndarray:
+        """The pose held at node 0 (eq. 3's q_0): the personalised pose, or a window's own start."""
+        return self.model.q0 if self.start_pose is None else self.start_pose
 
     @property
     def contact_marker(self) -> str | None:
@@ -225,7 +234,7 @@ def with_weights(data: TrialData, weights: np.ndarray) -> TrialData:
     model = replace(data.model, markers=markers)
     # the weights enter no Function of the mechanics (they are the NLP's parameters): no rebuild
     mech = replace(data.mech, marker_weights=model.marker_weights)
-    ik = solve_ik(mech, data.mbar, q_start=model.q0, shoulder=data.shoulder)
+    ik = solve_ik(mech, data.mbar, q_start=data.q0, shoulder=data.shoulder)
     return replace(data, model=model, mech=mech, ik_q=np.asarray(ik.q))
 
 
@@ -267,7 +276,7 @@ def _tables(data: TrialData, result: SolveResult, extra: dict[str, Any]) -> tupl
         extra["max_contact_violation"] = result.max_contact_violation
         # node 0 is the personalised pose, held by no contact row: how far its point is off
         j = data.mech.marker_names.index(data.contact_marker)
-        start = (data.mech.marker_matrix @ data.model.q0).reshape(-1, 3)[j]
+        start = (data.mech.marker_matrix @ data.q0).reshape(-1, 3)[j]
         extra["contact_start_distance"] = float(data.circle.distances(start[None, :])[0])
     stats = stats_dict(result, data.mbar, residuals, measured=data.measured, extra=extra)
     return table, stats
@@ -294,13 +303,12 @@ def _fit(data: TrialData, settings: OCPSettings, solver: SolverSettings) -> tupl
         start=data.start,
     )
     build_s = time.perf_counter() - t0
-    targets = np.vstack([data.model.q0, data.ik_q[1:]])
-    guess = projected_guess(
-        data.mech, data.model.q0, targets, u_bound=settings.u_bound, shoulder=data.shoulder
-    )
+    targets = np.vstack([data.q0, data.ik_q[1:]])
+    guess = projected_guess(data.mech, data.q0, targets, u_bound=settings.u_bound, shoulder=data.shoulder)
     result = run_solve(
-        data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=1, init="ik", guess=guess,
+        data.mech, problem, q0=data.q0, mbar=data.mbar, rate=1, init="ik", guess=guess,
         epsilon=np.inf, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder, circle=data.circle,
+        node_offset=data.node_offset,
     )  # fmt: skip
     return result, guess
 
@@ -489,14 +497,16 @@ def solve_step(
         start=data.start,
     )
     guess = initial_guess(
-        data.mech, data.model.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder
-    )
+        data.mech, data.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder,
+        node_offset=data.node_offset,
+    )  # fmt: skip
     build_s = time.perf_counter() - t0
-    nodes = included_nodes(data.n_steps, rate)
+    nodes = included_nodes(data.n_steps, rate, data.node_offset)
     epsilon = epsilon_for(residual_per_node, nodes, settings)
     result = run_solve(
-        data.mech, problem, q0=data.model.q0, mbar=data.mbar, rate=rate, init=init, guess=guess,
+        data.mech, problem, q0=data.q0, mbar=data.mbar, rate=rate, init=init, guess=guess,
         epsilon=epsilon, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder, circle=data.circle,
+        node_offset=data.node_offset,
     )  # fmt: skip
     extra = {
         "trial": trial,
