@@ -1,7 +1,7 @@
 """Lever study: the DMOCC problems in FATROP's stage form, against the pipeline's IPOPT solves.
 
 Run: ``python benchmarks/bench_fatrop.py [--rates 13] [--max-duration 5] [--state lifted|inverse]
-[--objectives feasible,min_torque,min_torque_change] [--no-expand] [--jit]``.  Prints the machine,
+[--objectives feasible,min_torque,min_torque_change] [--no-expand] [--jit] [--compiled]``.  Prints the machine,
 then per objective and rate (the shipped trial, N = 49, the config's first initial guess) both
 solvers' status, iterations and objective, and the solvers' own time per iteration (wall time
 of the solve minus the NLP function evaluations: the linear algebra, line search and
@@ -34,7 +34,10 @@ q_{k-1} = F_d^-1(u_k, q_k).
 The same problem as the pipeline's (the same solutions), reformulated; by default the NLP is
 expanded to one SX graph so that CasADi's derivatives are fast enough to run the grid (its build
 time is printed apart); ``--no-expand`` keeps the MX graph of mapped stage Functions and
-``--jit`` compiles the NLP's Functions with gcc -O1 when the solver is built.  IPOPT's own time is
+``--jit`` compiles the NLP's Functions with gcc -O1 when the solver is built; ``--compiled``
+compiles the stage blocks alone, each with its Jacobian, its reverse derivative and that one's
+Jacobian, as external Functions (:func:`compiled_stage_functions`), which CasADi then calls for
+the NLP's derivatives: FATROP fed compiled stage derivatives, the NLP kept as MX.  IPOPT's own time is
 its call (``solve_s``) minus its function evaluations, as FATROP's.  Run it as a pipeline job
 runs (Snakemake sets ``OMP_NUM_THREADS=1`` and ``OPENBLAS_NUM_THREADS=1`` for a job of one
 thread).  Fixed shoulder and no task contact only (the shipped trial).
@@ -47,6 +50,7 @@ import math
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -74,6 +78,8 @@ NX = {  # the stage state x_k, k >= 1
 }
 NU = 2 * N_DOF  # u_k = (u_{k+1}, tau_k)
 JIT = False  # --jit: the NLP's Functions and derivatives compiled to C when the solver is built
+COMPILED: Path | None = None  # --compiled: the directory of the stage Functions' C libraries
+COMPILE_FLAGS = ["-O1", "-fPIC", "-shared"]
 EXPAND = True  # --no-expand: the MX graph of mapped stage Functions, differentiated by CasADi as it is
 
 
@@ -118,6 +124,7 @@ class StageForm:
     solver: ca.Function
     build_s: float
     state: str = "lifted"
+    compile_s: float = 0.0  # --compiled: the stage blocks' code generation and compile (in build_s)
 
     def offsets(self) -> list[tuple[int, int]]:
         """(offset of x_k, offset of u_k) in the decision vector, k = 0..N."""
@@ -156,6 +163,31 @@ class StageForm:
         if self.objective in GRID_OBJECTIVES:
             lbg[-1] = -np.inf
         return lbg, ubg
+
+
+def compiled_stage_functions(
+    functions: list[ca.Function], workdir: Path, name: str
+) -> tuple[list[ca.Function], float]:
+    """Each SX stage Function as an external Function of one C library that also holds its
+    Jacobian (``jac_<f>``), its reverse derivative (``adj1_<f>``) and the Jacobian of that
+    (``jac_adj1_<f>``, the multiplier-weighted stage Hessian): CasADi's convention for an
+    external Function's derivatives, which it then calls for the NLP's Jacobian and for the
+    Hessian of the Lagrangian (a gradient by ``adj1``, its Jacobian by ``jac_adj1``) instead of
+    differentiating the horizon itself.  So FATROP, whose CasADi interface takes no ``jac_g`` or
+    ``hess_lag``, is fed compiled stage derivatives.  Returns the externals and the seconds of the
+    code generation and the compile."""
+    t0 = time.perf_counter()
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for f in functions:
+        adj = f.reverse(1)
+        for g in (f, f.jacobian(), adj, adj.jacobian()):
+            gen.add(g)
+    gen.generate(str(workdir) + os.sep)
+    source, lib = workdir / f"{name}.c", workdir / f"{name}.so"
+    subprocess.run(
+        [os.environ.get("CC", "gcc"), *COMPILE_FLAGS, str(source), "-o", str(lib), "-lm"], check=True
+    )
+    return [ca.external(f.name(), str(lib)) for f in functions], time.perf_counter() - t0
 
 
 def build_stage_form(
@@ -201,6 +233,13 @@ def build_stage_form(
     cost0_f = ca.Function("cost0", [q, u_k], [cost0])
     cost_f = ca.Function("cost", [x_k, u_k], [cost])
     eq5 = ca.Function("eq5", [x_k, mb, w, inv_eps], [(sig + s_k) * inv_eps - 1.0])
+    compile_s = 0.0
+    if COMPILED is not None:  # the stage blocks and their derivatives compiled, the NLP kept as MX
+        lib = COMPILED / f"stage_form_{objective}_{state}_{n}"
+        lib.mkdir(parents=True, exist_ok=True)
+        (dyn0, path0, dyn, path, cost0_f, cost_f, eq5), compile_s = compiled_stage_functions(
+            [dyn0, path0, dyn, path, cost0_f, cost_f, eq5], lib, "stage_form"
+        )
 
     nx = [N_Q] + [NX[state]] * n
     nu = [NU] * n + [0]
@@ -231,14 +270,14 @@ def build_stage_form(
         "nx": nx,
         "nu": nu,
         "ng": ng,
-        "expand": EXPAND,
+        "expand": EXPAND and COMPILED is None,
         "print_time": False,
         "fatrop": {"print_level": 0, "tol": 1e-8},
     }
     if JIT:
         opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O1"], "verbose": False})
     solver = ca.nlpsol("fatrop_dmocc", "fatrop", {"x": v, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
-    return StageForm(n, objective, nx, nu, ng, solver, time.perf_counter() - t0, state)
+    return StageForm(n, objective, nx, nu, ng, solver, time.perf_counter() - t0, state, compile_s)
 
 
 @dataclass
@@ -346,8 +385,13 @@ def main() -> None:
     parser.add_argument(
         "--jit", action="store_true", help="compile the NLP's Functions (gcc -O1) at build time"
     )
+    parser.add_argument(
+        "--compiled",
+        action="store_true",
+        help="the stage Functions and their derivatives compiled (gcc -O1) as external Functions, the NLP kept as MX",
+    )
     args = parser.parse_args()
-    global EXPAND, JIT
+    global EXPAND, JIT, COMPILED
     EXPAND, JIT = not args.no_expand, args.jit
     objectives = [o for o in args.objectives.split(",") if o]
     unknown = sorted(set(objectives) - set(GRID_OBJECTIVES))
@@ -360,6 +404,8 @@ def main() -> None:
     solver = SolverSettings.from_dict(cfg["solver"])
     init = cfg["grid"]["inits"][0]
     work = Path(tempfile.mkdtemp(prefix="bench_fatrop_"))
+    if args.compiled:
+        COMPILED = work / "compiled"
     data = bo.prepare_trial(cfg, work)
     residual, _ = bo.marker_fit(data, settings, solver)
     n = data.n_steps
@@ -378,7 +424,9 @@ def main() -> None:
     summary: dict[str, list[tuple[Outcome, Outcome]]] = {}
     for objective in objectives:
         form = build_stage_form(data.mech, n, objective, args.state, data.model)
-        how = ("expanded" if EXPAND else "as MX") + (", compiled" if JIT else "")
+        how = ("expanded" if EXPAND and COMPILED is None else "as MX") + (", compiled" if JIT else "")
+        if COMPILED is not None:
+            how += f", stage blocks and derivatives compiled in {form.compile_s:.1f} s"
         print(f"  ({objective}: stage form built ({how}) in {form.build_s:.1f} s)")
         for rate in range(1, args.rates + 1):
             a, b = solve_both(form, data, objective, rate, residual, init, settings, solver)

@@ -59,10 +59,10 @@ from armocap.mechanics.tables import ik_table, time_step
 from armocap.model.personalise import personalise
 from armocap.names import GRID_OBJECTIVES, OBJECTIVES
 from armocap.ocp.guess import included_nodes, initial_guess
+from armocap.ocp.horizon import HorizonSettings, cut_nodes, split_windows
 from armocap.ocp.problem import Problem, build_problem
 from armocap.ocp.solver import OCPSettings, SolveResult, SolverSettings, epsilon_for, run_solve
 from armocap.ocp.stages import compile_stages
-from armocap.ocp.horizon import HorizonSettings, cut_nodes, split_windows
 from armocap.ocp.steps import TrialData, load_trial_data, marker_fit_step, solve_step, trial_mechanics
 from armocap.ocp.windowed import stitch_marker_fit, stitch_solve, window_data, window_outputs, window_part
 from armocap.preprocess.cleaning import clean_trial
@@ -297,7 +297,9 @@ def _window_job(index: int) -> tuple[dict[str, Any], dict[str, Any], float]:
     w = _JOB["windows"][index]
     wd = window_data(_JOB["data"], w)
     if "fits" not in _JOB:
-        table, stats, result = marker_fit_step(wd, settings=_JOB["settings"], solver=_JOB["solver"], trial=TRIAL)
+        table, stats, result = marker_fit_step(
+            wd, settings=_JOB["settings"], solver=_JOB["solver"], trial=TRIAL
+        )
     else:
         residual = np.asarray(_JOB["fits"][index]["residual_per_node"])
         table, stats, result = solve_step(
@@ -326,7 +328,9 @@ def windowed_run(
         parts = [window_part(t, s, w, trial=TRIAL) for (t, s, _), w in zip(jobs, windows)]
         t0 = time.perf_counter()
         if kind == "fit":
-            _, stats, result = stitch_marker_fit(d, parts, settings=settings, solver=solver, horizon=horizon, trial=TRIAL)
+            _, stats, result = stitch_marker_fit(
+                d, parts, settings=settings, solver=solver, horizon=horizon, trial=TRIAL
+            )
             _JOB["fits"] = [s for _, s, _ in jobs]
             fit_stats = stats
         else:
@@ -655,7 +659,8 @@ def main() -> None:
                     f"{min(last['solve']['iters']):5d}..{max(last['solve']['iters']):<5d} {r['solve'] + r['build']:13.3f} "
                     f"{(r['solve'] + r['build']) / solve_wall:8.2f} {rms(diff[~near]):12.3f} {diff[~near].max(initial=0):6.2f} "
                     f"{rms(diff[near]):12.3f} {diff[near].max(initial=0):6.2f} {st['max_cut_joint_centre_jump_mm']:11.3f} "
-                    f"{100 * rel:+9.2f}%" + ("" if st["status"] == "success" else f"  [{st['status']}: {st['return_status'][:60]}]")
+                    f"{100 * rel:+9.2f}%"
+                    + ("" if st["status"] == "success" else f"  [{st['status']}: {st['return_status'][:60]}]")
                 )
             print(
                 "  (wall: the parallel window jobs and the stitch, medians of"

@@ -3,6 +3,7 @@ nodes, the stitch of a known answer, and windowed fits and solves of the shipped
 
 from __future__ import annotations
 
+import itertools
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -59,7 +60,7 @@ def test_windows_tile_the_nodes_within_max_nodes_and_overlap_enough(max_nodes, o
             continue
         lengths = {w.end - w.start + 1 for w in windows}
         assert len(lengths) == 1 and lengths.pop() <= max_nodes  # one length, within the bound
-        for a, b in zip(windows[:-1], windows[1:]):
+        for a, b in itertools.pairwise(windows):
             assert a.end - b.start + 1 >= overlap  # neighbours share at least the overlap
             c = b.keep_start  # the cut in the middle of the overlap: half of it on each side
             assert c - b.start >= overlap // 2 and a.end - (c - 1) >= overlap // 2
@@ -87,11 +88,11 @@ def test_a_bad_horizon_is_a_config_error_naming_the_field() -> None:
 
     cfg = load_yaml(ROOT / "config" / "config.yaml")
     cfg.setdefault("ocp", {})["horizon"] = {"max_nodes": 40, "overlap": 30}
-    with pytest.raises(ConfigError, match="ocp.horizon.overlap") as err:
+    with pytest.raises(ConfigError, match=r"ocp\.horizon\.overlap") as err:
         validate_config(cfg, SCHEMA)
     assert "more than half of max_nodes 40" in str(err.value)
     cfg["ocp"]["horizon"] = {"max_nodes": 10, "overlap": 2}
-    with pytest.raises(ConfigError, match="ocp.horizon.max_nodes"):
+    with pytest.raises(ConfigError, match=r"ocp\.horizon\.max_nodes"):
         validate_config(cfg, SCHEMA)
     cfg["ocp"]["horizon"] = {"max_nodes": 200}
     with pytest.raises(ConfigError, match="overlap"):
@@ -137,9 +138,13 @@ def shipped(tmp_path_factory):
     write_tsv_atomic(d / "markers_clean.tsv", clean)
     model.to_json(d / "model.json")
     mech = build_mechanics(model, 0.01)
-    ik = solve_ik(mech, measured_marker_array(clean, fit_filled=False, names=mech.marker_names), q_start=model.q0)
+    ik = solve_ik(
+        mech, measured_marker_array(clean, fit_filled=False, names=mech.marker_names), q_start=model.q0
+    )
     write_tsv_atomic(d / "ik.tsv", ik_table(clean["t"], ik, mech.marker_names))
-    data = load_trial_data(d / "model.json", d / "markers_clean.tsv", d / "ik.tsv", "steering", fit_filled=False)
+    data = load_trial_data(
+        d / "model.json", d / "markers_clean.tsv", d / "ik.tsv", "steering", fit_filled=False
+    )
     settings = OCPSettings.from_dict(cfg["ocp"])
     solver = SolverSettings.from_dict(cfg["solver"])
     fit_table, fit_stats, fit = marker_fit_step(data, settings=settings, solver=solver, trial="steering")
@@ -179,7 +184,8 @@ def windowed_parts(shipped, kind: str, rate: int = 1, horizon: HorizonSettings =
 
 def joint_centres(table) -> np.ndarray:
     return np.stack(
-        [np.column_stack([np.asarray(table[f"{j}_{a}"], dtype=float) for a in "xyz"]) for j in JOINT_NAMES], axis=1
+        [np.column_stack([np.asarray(table[f"{j}_{a}"], dtype=float) for a in "xyz"]) for j in JOINT_NAMES],
+        axis=1,
     )
 
 
@@ -215,7 +221,7 @@ def test_a_windowed_marker_fit_is_the_single_fit_within_a_hundredth_of_a_millime
     data, settings, solver = shipped["data"], shipped["settings"], shipped["solver"]
     parts, _ = windowed_parts(shipped, "marker_fit")
     assert [p.stats["start"] for p in parts] == ["rest", "free"]
-    table, stats, result = stitch_marker_fit(
+    table, stats, _ = stitch_marker_fit(
         data, parts, settings=settings, solver=solver, horizon=SHORT, trial="steering"
     )
     single_table, single_stats, _ = shipped["fit"]
@@ -232,7 +238,9 @@ def test_a_windowed_marker_fit_is_the_single_fit_within_a_hundredth_of_a_millime
 def test_a_windowed_solve_is_stitched_checked_and_reports_its_cuts(shipped, rate) -> None:
     data, settings, solver = shipped["data"], shipped["settings"], shipped["solver"]
     fit_parts, _ = windowed_parts(shipped, "marker_fit")
-    _, fit_stats, _ = stitch_marker_fit(data, fit_parts, settings=settings, solver=solver, horizon=SHORT, trial="steering")
+    _, fit_stats, _ = stitch_marker_fit(
+        data, fit_parts, settings=settings, solver=solver, horizon=SHORT, trial="steering"
+    )
     parts, _ = windowed_parts(shipped, "min_torque_change", rate)
     table, stats, result = stitch_solve(
         data, parts, np.asarray(fit_stats["residual_per_node"]), objective="min_torque_change", init="linear",
@@ -249,7 +257,10 @@ def test_a_windowed_solve_is_stitched_checked_and_reports_its_cuts(shipped, rate
     (cut,) = stats["cuts"]
     a, b = parts
     c = cut["node"]
-    jump = np.linalg.norm(((a.q[c - a.window.start] - b.q[c - b.window.start]) @ data.mech.joint_centre_matrix.T).reshape(3, 3), axis=1)
+    jump = np.linalg.norm(
+        ((a.q[c - a.window.start] - b.q[c - b.window.start]) @ data.mech.joint_centre_matrix.T).reshape(3, 3),
+        axis=1,
+    )
     assert cut["joint_centre_jump_mm"] == pytest.approx(1000 * jump.max(), rel=1e-12)
     assert cut["eq2_residual"] > settings.check_tolerance  # two answers meet: eq. 2 sees it
     # the objective over the stitched torques, and without the change across the cut
@@ -262,7 +273,7 @@ def test_a_windowed_solve_is_stitched_checked_and_reports_its_cuts(shipped, rate
     assert stats["iterations"] == sum(p.stats["iterations"] for p in parts)
     # the trajectory contract: the stitched nodes, rows from the window that keeps each
     assert np.array_equal(np.asarray(table["q0"]), result.q[:, 0])
-    assert np.array_equal(result.q[: c], a.q[: c])
+    assert np.array_equal(result.q[:c], a.q[:c])
     assert np.array_equal(result.q[c:], b.q[c - b.window.start :])
 
 
@@ -271,7 +282,9 @@ def test_a_later_window_starts_free_from_its_ik_pose_and_its_own_phase(shipped) 
     w = split_windows(data.n_steps, SHORT)[1]
     wd = window_data(data, w)
     assert wd.start == "free" and wd.node_offset == w.start and wd.n_steps == w.end - w.start
-    assert np.array_equal(wd.q0, data.ik_q[w.start]) and np.array_equal(wd.times, data.times[w.start : w.end + 1])
+    assert np.array_equal(wd.q0, data.ik_q[w.start]) and np.array_equal(
+        wd.times, data.times[w.start : w.end + 1]
+    )
     guess = initial_guess(wd.mech, wd.q0, wd.ik_q, 3, "linear", u_bound=0.25, node_offset=wd.node_offset)
     assert np.array_equal(guess.q[0], wd.q0)
     # the included nodes are the trial's: node 21 is the window's first multiple of 3

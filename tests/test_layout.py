@@ -22,7 +22,9 @@ G_BLOCKS = ("stages", "chain", "contact", "eq5")
 
 
 def layouts():
-    for n, lifted, moving, m, contact, free in itertools.product((2, 5), (False, True), (False, True), (3, 6), (False, True), (False, True)):
+    for n, lifted, moving, m, contact, free in itertools.product(
+        (2, 5), (False, True), (False, True), (3, 6), (False, True), (False, True)
+    ):
         yield Layout(n, n if lifted else 0, moving, m, contact, free)
 
 
@@ -39,17 +41,26 @@ def test_the_blocks_tile_every_vector_in_order() -> None:
             assert tiles([lay.g_slice(b, objective) for b in G_BLOCKS], lay.n_g(objective))
         n = lay.n
         sizes = {b: lay.x_slice(b).stop - lay.x_slice(b).start for b in X_BLOCKS}
-        assert sizes == {"u": N_DOF * n, "tau": N_DOF * n, "q": N_Q * n, "sigma": lay.n_sigma, "pi": lay.n_start}
+        assert sizes == {
+            "u": N_DOF * n,
+            "tau": N_DOF * n,
+            "q": N_Q * n,
+            "sigma": lay.n_sigma,
+            "pi": lay.n_start,
+        }
         # the index methods are the blocks' indices
         assert np.array_equal(lay.u_index().ravel(), np.arange(lay.x_slice("u").start, lay.x_slice("u").stop))
         assert np.array_equal(lay.q_index().ravel(), np.arange(lay.x_slice("q").start, lay.x_slice("q").stop))
         assert np.array_equal(lay.start_index(), np.arange(lay.x_slice("pi").start, lay.n_x))
-        assert lay.circle_offset == lay.p_slice("circle").start and lay.inv_eps_index == lay.p_slice("inv_eps").start
+        assert (
+            lay.circle_offset == lay.p_slice("circle").start
+            and lay.inv_eps_index == lay.p_slice("inv_eps").start
+        )
         assert lay.contact_rows().size == (2 * n if lay.contact else 0)
         assert np.array_equal(lay.start_rows(), N_Q + np.arange(N_DOF))
         for objective in GRID_OBJECTIVES:
             assert lay.eq5_row(objective) == lay.n_g(objective) - 1
-        with pytest.raises(ValueError, match="no eq. 5 row"):
+        with pytest.raises(ValueError, match=r"no eq\. 5 row"):
             lay.eq5_row("marker_fit")
     with pytest.raises(ValueError, match="x has no block 'v'"):
         Layout(3).x_slice("v")
@@ -63,19 +74,31 @@ def test_pack_and_unpack_put_every_piece_in_its_block() -> None:
         sigma = rng.normal(size=lay.n_sigma) if lay.n_sigma else None
         pi = rng.normal(size=lay.n_start) if lay.n_start else None
         x = lay.pack_x(u, tau, q, sigma, pi)
-        assert np.array_equal(x[lay.x_slice("u")], u.ravel()) and np.array_equal(x[lay.x_slice("q")], q.ravel())
+        assert np.array_equal(x[lay.x_slice("u")], u.ravel()) and np.array_equal(
+            x[lay.x_slice("q")], q.ravel()
+        )
         assert all(np.array_equal(a, b) for a, b in zip(lay.unpack_x(x), (u, tau, q)))
         if pi is not None:
             assert np.array_equal(lay.unpack_start(x), pi)
         q0, mbar, w = rng.normal(size=N_Q), rng.normal(size=(n + 1, m, 3)), rng.random((n + 1, m))
         s, p0 = rng.normal(size=(n + 1, 3)), rng.normal(size=N_Q)
         circle = (rng.normal(size=3), rng.normal(size=3), 0.2)
-        p = lay.pack_p(q0, mbar, w, 0.5, s if lay.moving else None, p0 if lay.moving else None, circle if lay.contact else None)
+        p = lay.pack_p(
+            q0,
+            mbar,
+            w,
+            0.5,
+            s if lay.moving else None,
+            p0 if lay.moving else None,
+            circle if lay.contact else None,
+        )
         assert p.size == lay.n_p
         assert np.array_equal(p[lay.p_slice("q0")], q0) and np.array_equal(p[lay.p_slice("w")], w.ravel())
         assert np.array_equal(p[lay.p_slice("mbar")], mbar.ravel()) and p[lay.inv_eps_index] == 2.0
         if lay.moving:
-            assert np.array_equal(p[lay.p_slice("shoulder")], s.ravel()) and np.array_equal(p[lay.p_slice("p0")], p0)
+            assert np.array_equal(p[lay.p_slice("shoulder")], s.ravel()) and np.array_equal(
+                p[lay.p_slice("p0")], p0
+            )
         if lay.contact:
             assert p[lay.p_slice("circle")][-1] == 0.2
 
@@ -95,7 +118,9 @@ def test_the_problems_rows_are_where_the_layout_says(arm_model, objective) -> No
     u = 0.01 * rng.normal(size=(n, N_DOF))
     q = [q0]
     for k in range(n):
-        q.append(np.asarray(mech.reparametrise(u[k], q[-1], mech.shoulder_point, mech.shoulder_point)).ravel())
+        q.append(
+            np.asarray(mech.reparametrise(u[k], q[-1], mech.shoulder_point, mech.shoulder_point)).ravel()
+        )
     q = np.array(q)
     tau = rng.normal(size=(n, N_DOF))
     x = lay.pack_x(u, tau, q[1:], None, np.zeros(N_DOF))
@@ -117,7 +142,10 @@ def test_the_problems_rows_are_where_the_layout_says(arm_model, objective) -> No
         s_sum = 3 * (n + 1) * mech.n_markers * 1e-6
         assert g[lay.eq5_row(objective)] == pytest.approx(s_sum / 0.01 - 1.0, rel=1e-9)
         lbg, _ = constraint_bounds(problem)
-        assert lbg[lay.eq5_row(objective)] == -np.inf and np.isfinite(np.delete(lbg, lay.eq5_row(objective))).all()
+        assert (
+            lbg[lay.eq5_row(objective)] == -np.inf
+            and np.isfinite(np.delete(lbg, lay.eq5_row(objective))).all()
+        )
 
 
 FORBIDDEN = {"N_DOF", "N_Q", "n", "n_g", "m", "off"}
@@ -135,7 +163,9 @@ def test_nothing_but_the_layout_slices_the_nlps_vectors() -> None:
                 if node.value.id not in {"x", "p", "lam_g", "lbg", "ubg"}:
                     continue
                 names = {n.id for n in ast.walk(node.slice) if isinstance(n, ast.Name)}
-                negative = any(isinstance(n, ast.UnaryOp) and isinstance(n.op, ast.USub) for n in ast.walk(node.slice))
+                negative = any(
+                    isinstance(n, ast.UnaryOp) and isinstance(n.op, ast.USub) for n in ast.walk(node.slice)
+                )
                 if names & FORBIDDEN or negative:
                     offenders.append(f"{path.name}:{node.lineno}: {ast.unparse(node)}")
     assert offenders == []

@@ -24,7 +24,12 @@ RATES = [1, 5]
 
 
 def small_grid(config: dict) -> None:
-    config["grid"] = {"objectives": ["min_torque_change"], "inits": ["linear"], "rates": RATES, "ablation": None}
+    config["grid"] = {
+        "objectives": ["min_torque_change"],
+        "inits": ["linear"],
+        "rates": RATES,
+        "ablation": None,
+    }
     config["mechanics_checks"] = {"seed": 0, "duration": 1.0, "h": 0.01}
 
 
@@ -64,8 +69,13 @@ def test_the_long_recording_is_split_into_window_jobs(long_run) -> None:
     for i in range(3):  # each window its own job, the fit's and every solve's
         assert f"marker_fit_window  trial=long window={i}" in console
         for n in RATES:
-            assert f"solve_window  trial=long objective=min_torque_change init=linear rate={n} window={i}" in console
-            assert (res / "solves" / "min_torque_change" / "linear" / f"n{n}" / "windows" / f"w{i}" / "stats.json").exists()
+            assert (
+                f"solve_window  trial=long objective=min_torque_change init=linear rate={n} window={i}"
+                in console
+            )
+            assert (
+                res / "solves" / "min_torque_change" / "linear" / f"n{n}" / "windows" / f"w{i}" / "stats.json"
+            ).exists()
 
 
 def test_the_stitched_answers_are_whole_trials_with_their_cuts_reported(long_run) -> None:

@@ -5,6 +5,7 @@ import os
 import re
 import sys
 from pathlib import Path
+from dataclasses import replace
 from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
@@ -20,6 +21,7 @@ from armocap.config import (
     validate_config,
 )
 from armocap.errors import ConfigError
+from armocap.keys import SolveKey
 from armocap.names import GRID_OBJECTIVES, INITS
 from armocap.pipeline.codehash import script_code_hash, use_import_cache
 from armocap.pipeline.logs import TRACEBACK_ENV
@@ -513,6 +515,18 @@ def variant_dir(trial, variant=BASE):
 
 HORIZON = config["ocp"]["horizon"]
 
+SOLVE_PATTERNS = {
+    # the solve rules' outputs, spelt by armocap.keys.SolveKey.path with the wildcards as values
+    (variant, window): SolveKey("{objective}", "{init}", "{rate}", variant, window)
+    for variant in (BASE, "{variant}")
+    for window in (None, "{window}")
+}
+
+
+def solve_output(name, variant=BASE, window=None):
+    """A solve rule's output ``name`` as a pattern (trajectory.tsv, stats.json)."""
+    return SOLVE_PATTERNS[(variant, window)].path("{trial}", name)
+
 
 def horizons_input(wildcards):
     """The trial's horizons.json where ocp.horizon is set (docs/method.md#windowed-horizons)."""
@@ -533,18 +547,19 @@ def window_files(kind, name):
     marker_fit) or of the solve (``solve``) the job stitches; none for one horizon."""
 
     def files(wildcards):
-        base = variant_dir(wildcards.trial, getattr(wildcards, "variant", BASE))
+        windows = trial_windows(wildcards.trial)
         if kind == "solve":
-            base = f"{base}/solves/{wildcards.objective}/{wildcards.init}/n{wildcards.rate}"
-        else:
-            base = f"{base}/marker_fit"
-        return [f"{base}/windows/w{i}/{name}" for i in trial_windows(wildcards.trial)]
+            key = SolveKey.from_wildcards(wildcards)
+            return [replace(key, window=i).path(wildcards.trial, name) for i in windows]
+        base = variant_dir(wildcards.trial, getattr(wildcards, "variant", BASE))
+        return [f"{base}/marker_fit/windows/w{i}/{name}" for i in windows]
 
     return files
 
 
 def solve_dir(trial, objective, init, rate, variant=BASE):
-    return f"{variant_dir(trial, variant)}/solves/{objective}/{init}/n{rate}"
+    """A solve's directory (armocap.keys.SolveKey.path: the one place that spells it)."""
+    return SolveKey(objective, init, rate, variant).path(trial)
 
 
 def grid_keys():

@@ -130,8 +130,8 @@ rule solve:
         window_trajectories=window_files("solve", "trajectory.tsv"),
         window_stats=window_files("solve", "stats.json"),
     output:
-        trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
-        stats="results/{trial}/solves/{objective}/{init}/n{rate}/stats.json",
+        trajectory=solve_output("trajectory.tsv"),
+        stats=solve_output("stats.json"),
     log:
         "results/{trial}/logs/solves/{objective}_{init}_n{rate}.log",
     benchmark:
@@ -173,8 +173,8 @@ use rule solve as solve_window with:
         marker_fit="results/{trial}/marker_fit/windows/w{window}/stats.json",
         horizons="results/{trial}/horizons.json",
     output:
-        trajectory="results/{trial}/solves/{objective}/{init}/n{rate}/windows/w{window}/trajectory.tsv",
-        stats="results/{trial}/solves/{objective}/{init}/n{rate}/windows/w{window}/stats.json",
+        trajectory=solve_output("trajectory.tsv", window="{window}"),
+        stats=solve_output("stats.json", window="{window}"),
     log:
         "results/{trial}/logs/solves/{objective}_{init}_n{rate}_w{window}.log",
     benchmark:
@@ -194,8 +194,8 @@ use rule solve as solve_variant with:
         window_trajectories=window_files("solve", "trajectory.tsv"),
         window_stats=window_files("solve", "stats.json"),
     output:
-        trajectory="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/trajectory.tsv",
-        stats="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/stats.json",
+        trajectory=solve_output("trajectory.tsv", "{variant}"),
+        stats=solve_output("stats.json", "{variant}"),
     log:
         "results/{trial}/logs/variants/{variant}/solves/{objective}_{init}_n{rate}.log",
     benchmark:
@@ -221,8 +221,8 @@ use rule solve_variant as solve_variant_window with:
         marker_fit="results/{trial}/variants/{variant}/marker_fit/windows/w{window}/stats.json",
         horizons="results/{trial}/horizons.json",
     output:
-        trajectory="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/windows/w{window}/trajectory.tsv",
-        stats="results/{trial}/variants/{variant}/solves/{objective}/{init}/n{rate}/windows/w{window}/stats.json",
+        trajectory=solve_output("trajectory.tsv", "{variant}", "{window}"),
+        stats=solve_output("stats.json", "{variant}", "{window}"),
     log:
         "results/{trial}/logs/variants/{variant}/solves/{objective}_{init}_n{rate}_w{window}.log",
     benchmark:

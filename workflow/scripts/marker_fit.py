@@ -25,7 +25,9 @@ ocp = OCPSettings.from_dict(sm.params.ocp)
 solver = SolverSettings.from_dict(sm.params.solver)
 horizon = HorizonSettings.from_config(sm.params.ocp.get("horizon"))
 
-with step_log(sm.log[0], f"marker_fit {trial} {variant}" + ("" if window is None else f" window {window}")) as log:
+with step_log(
+    sm.log[0], f"marker_fit {trial} {variant}" + ("" if window is None else f" window {window}")
+) as log:
     data = rule_trial_data(sm.input, sm.params, levers)
     horizons = getattr(sm.input, "horizons", [])
     horizons = [horizons] if isinstance(horizons, str) else list(horizons)
@@ -62,7 +64,9 @@ with step_log(sm.log[0], f"marker_fit {trial} {variant}" + ("" if window is None
             log.info("sta weights from a uniform fit (%s, %d iterations):", fit["status"], fit["iterations"])
             for name, sd in fit["residual_sd_mm"].items():
                 if sd is not None:
-                    log.info("  %s: residual SD %.2f mm, weight %.3f", name, sd, stats["marker_weights"][name])
+                    log.info(
+                        "  %s: residual SD %.2f mm, weight %.3f", name, sd, stats["marker_weights"][name]
+                    )
         if window is not None:
             table, stats = window_outputs(table, stats, result, windows[int(window)], horizon)
     log.info(summary_line(result))

@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 from armocap.files import write_columns_atomic, write_json_atomic
+from armocap.keys import SolveKey
 from armocap.ocp.horizon import HorizonSettings, check_windows, read_windows
 from armocap.ocp.levers import Levers
 from armocap.ocp.solver import OCPSettings, SolverSettings, summary_line
@@ -16,15 +17,14 @@ from armocap.ocp.windowed import read_window_part, stitch_solve, window_data, wi
 from armocap.pipeline.logs import step_log
 
 sm = snakemake
-w = sm.wildcards
+key = SolveKey.from_wildcards(sm.wildcards)
 levers = Levers.from_dict(sm.params.levers)
-variant = getattr(w, "variant", "base")
-window = getattr(w, "window", None)
+window = key.window
 trial = sm.params.trial
 ocp = OCPSettings.from_dict(sm.params.ocp)
 solver = SolverSettings.from_dict(sm.params.solver)
 horizon = HorizonSettings.from_config(sm.params.ocp.get("horizon"))
-name = f"solve {trial} {variant} {w.objective}/{w.init}/n{w.rate}" + ("" if window is None else f" window {window}")
+name = f"solve {trial} {key.variant} {key.label}"
 
 with step_log(sm.log[0], name) as log:
     data = rule_trial_data(sm.input, sm.params, levers)
@@ -34,7 +34,7 @@ with step_log(sm.log[0], name) as log:
     if windows is not None:
         check_windows(windows, data.n_steps, trial=trial, file=horizons[0])
     if window is not None:  # one window, against its own window's marker fit
-        this = windows[int(window)]
+        this = windows[window]
         data = window_data(data, this)
         log.info("window %d: trial nodes %d..%d (keeps %d..%d), %s start", this.index, this.start,
                  this.end, this.keep_start, this.keep_end - 1, data.start)  # fmt: skip
@@ -45,7 +45,7 @@ with step_log(sm.log[0], name) as log:
             for t, s, wi in zip(sm.input.window_trajectories, sm.input.window_stats, windows)
         ]
         table, stats, result = stitch_solve(
-            data, parts, residual_per_node, objective=w.objective, init=w.init, rate=int(w.rate),
+            data, parts, residual_per_node, objective=key.objective, init=key.init, rate=key.rate,
             settings=ocp, solver=solver, horizon=horizon, trial=trial,
         )  # fmt: skip
         for cut in stats["cuts"]:
@@ -58,9 +58,9 @@ with step_log(sm.log[0], name) as log:
         table, stats, result = solve_step(
             data,
             residual_per_node,
-            objective=w.objective,
-            init=w.init,
-            rate=int(w.rate),
+            objective=key.objective,
+            init=key.init,
+            rate=key.rate,
             settings=ocp,
             solver=solver,
             trial=trial,
@@ -68,7 +68,7 @@ with step_log(sm.log[0], name) as log:
             weights=weights,
         )
         if window is not None:
-            table, stats = window_outputs(table, stats, result, windows[int(window)], horizon)
+            table, stats = window_outputs(table, stats, result, windows[window], horizon)
     log.info(summary_line(result))
     write_columns_atomic(sm.output.trajectory, table)
     write_json_atomic(sm.output.stats, stats)

@@ -242,6 +242,7 @@ def grid_metrics(
             "max_constraint_violation",
             "epsilon",
             "return_status",
+            "solver",  # the NLP solver that made the row (none for the baseline)
         ):
             row[key] = stats.get(key, np.nan)
         rows.append(row)
@@ -261,7 +262,7 @@ def grid_metrics(
             n,
             traj,
             base_ref,
-            {"status": "success", "iterations": 0, "build_s": 0.0, "solve_s": 0.0},
+            {"status": "success", "iterations": 0, "build_s": 0.0, "solve_s": 0.0, "solver": "none"},
         )
     errors = pd.DataFrame(rows)
     errors["k_max"] = k_max

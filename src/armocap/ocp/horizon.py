@@ -16,6 +16,7 @@ residual of eq. 2 across the cut (N m s), computed on the stitched nodes.
 
 from __future__ import annotations
 
+import itertools
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -27,6 +28,7 @@ import numpy as np
 from armocap.errors import DataError
 from armocap.mechanics.dnsm import Mechanics
 from armocap.names import JOINT_NAMES
+
 
 @dataclass(frozen=True)
 class HorizonSettings:
@@ -100,9 +102,7 @@ def horizons_record(n_steps: int, settings: HorizonSettings, times: np.ndarray) 
         "n_steps": int(n_steps),
         "max_nodes": settings.max_nodes,
         "overlap": settings.overlap,
-        "windows": [
-            {**w.to_dict(), "t_start": float(t[w.start]), "t_end": float(t[w.end])} for w in windows
-        ],
+        "windows": [{**w.to_dict(), "t_start": float(t[w.start]), "t_end": float(t[w.end])} for w in windows],
     }
 
 
@@ -161,14 +161,16 @@ def cut_report(
     which is ~0 inside any window and measures the jump's dynamic inconsistency at the cut."""
     out = []
     centres = np.asarray(mech.joint_centre_matrix)
-    for a, b in zip(windows[:-1], windows[1:]):
+    for a, b in itertools.pairwise(windows):
         c = b.keep_start
         qa, qb = np.asarray(q_parts[a.index])[c - a.start], np.asarray(q_parts[b.index])[c - b.start]
         jump = np.linalg.norm(((qa - qb) @ centres.T).reshape(3, 3), axis=1) * 1000.0
         tau_jump = float("nan")
         if c - a.start < len(tau_parts[a.index]) and c - b.start < len(tau_parts[b.index]):
             tau_jump = float(
-                np.abs(np.asarray(tau_parts[a.index])[c - a.start] - np.asarray(tau_parts[b.index])[c - b.start]).max()
+                np.abs(
+                    np.asarray(tau_parts[a.index])[c - a.start] - np.asarray(tau_parts[b.index])[c - b.start]
+                ).max()
             )
         eq2 = 0.0  # eq. 2 at nodes c - 1 and c, the two that reach across the cut
         for k in (c - 1, c):

@@ -91,7 +91,13 @@ class Layout:
         """The block of x: ``u`` (u_1..u_N, 7 N), ``tau`` (tau_0..tau_{N-1}, 7 N), ``q``
         (q_1..q_N, 36 N), ``sigma`` (the lifted running sums, n_sigma) or ``pi`` (a free
         start's offset, n_start), in this order; each node's numbers together within a block."""
-        sizes = {"u": N_DOF * self.n, "tau": N_DOF * self.n, "q": N_Q * self.n, "sigma": self.n_sigma, "pi": self.n_start}
+        sizes = {
+            "u": N_DOF * self.n,
+            "tau": N_DOF * self.n,
+            "q": N_Q * self.n,
+            "sigma": self.n_sigma,
+            "pi": self.n_start,
+        }
         return _block(sizes, block, "x")
 
     def p_slice(self, block: str) -> slice:
@@ -591,7 +597,9 @@ def build_problem(
     if objective == "marker_fit":
         marker_scale = lam_f
     elif hard:
-        marker_scale = None if lift else lam_g[lay.eq5_row(objective)] * inv_eps  # lifted: the weights are in mh
+        marker_scale = (
+            None if lift else lam_g[lay.eq5_row(objective)] * inv_eps
+        )  # lifted: the weights are in mh
     else:
         marker_scale = None
     hm = _Assembler(lay.n_x, lay.n_x, upper=True)

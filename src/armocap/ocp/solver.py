@@ -23,7 +23,7 @@ import os
 import time
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
@@ -35,6 +35,7 @@ from armocap.names import EPSILON_RULES, GRID_OBJECTIVES, JOINT_NAMES, MARKER_FI
 from armocap.ocp.guess import Guess, included_nodes
 from armocap.ocp.problem import (
     Problem,
+    build_problem,
     constraint_bounds,
     marker_residual_norms,
     marker_residual_sum,
@@ -444,6 +445,150 @@ def keep_freed_memory() -> bool:
     return _FREED_MEMORY_KEPT
 
 
+@dataclass(frozen=True, eq=False)
+class NlpInputs:
+    """The numbers of one solve of a :class:`~armocap.ocp.problem.Problem`: the start x0, the
+    parameters p and the bounds on x and g."""
+
+    x0: np.ndarray
+    p: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+
+
+@dataclass(frozen=True)
+class SolverOutcome:
+    """What a solver call gives back before the common re-check (:func:`run_solve`): x, the
+    objective, the solver's words, iterations, its own success, and the seconds of building the
+    solver (``build_s``) and of solving (``solve_s``)."""
+
+    x: np.ndarray
+    objective: float
+    return_status: str
+    iterations: int
+    success: bool
+    build_s: float
+    solve_s: float
+
+
+def nlpsol_call(
+    problem: Problem, inputs: NlpInputs, *, settings: OCPSettings, solver: SolverSettings
+) -> SolverOutcome:
+    """IPOPT or sqpmethod through ``casadi.nlpsol`` with the problem's structured derivatives;
+    never raises for a solver failure (an exception is an unsuccessful outcome with its words)."""
+    lay = problem.layout
+    keep_freed_memory()  # the linear solver's workspace, reused between factorisations
+    t0 = time.perf_counter()
+    build_s = 0.0
+    clock = None
+    try:
+        opts = solver.casadi_options(problem, torques_bounded=settings.tau_bound is not None)
+        if solver.name == "sqpmethod" and solver.max_wall_time is not None:
+            clock = WallClock(lay.n_x, len(inputs.lbg), lay.n_p, solver.max_wall_time)
+            opts["iteration_callback"] = clock
+        nlp = ca.nlpsol("dmocc", solver.name, problem.nlp, opts)
+        build_s = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        if clock is not None:
+            clock.start()
+        sol = nlp(x0=inputs.x0, p=inputs.p, lbx=inputs.lbx, ubx=inputs.ubx, lbg=inputs.lbg, ubg=inputs.ubg)
+        solve_s = time.perf_counter() - t1
+        try:
+            stats = nlp.stats()
+        except RuntimeError:  # CasADi 3.8's sqpmethod can fail to report; the re-check decides
+            stats = {"return_status": "unknown (the solver gave no statistics)", "success": False}
+        return_status = str(stats.get("return_status", "unknown"))
+        iterations = int(stats.get("iter_count", -1))
+        success = bool(stats.get("success", False))
+        if solver.name == "ipopt":
+            success = return_status in IPOPT_SUCCESS
+        elif clock is not None and clock.stopped:
+            success, return_status = (
+                False,
+                f"{return_status} (stopped at the wall-time budget of {solver.max_wall_time:g} s)",
+            )
+        elif problem.objective == "feasible" and return_status == "Search_Direction_Becomes_Too_Small":
+            # a constant objective: every point that satisfies the constraints is a KKT point
+            # (lambda = 0), so the dual test, which only sees QP round-off here, cannot decide;
+            # the re-check of g, eq. 2 and eq. 5 in run_solve does
+            success = True
+            return_status += " (feasible: a vanishing step at a point that passes the re-check is optimal)"
+        x = np.asarray(sol["x"]).ravel()
+        f_val = float(sol["f"])
+    except RuntimeError as exc:  # an evaluation error or a solver crash is data, not a crash
+        solve_s = time.perf_counter() - t0
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip() and "print_options" not in ln]
+        return_status = f"exception: {' | '.join(lines)[-400:]}"
+        iterations, success, x, f_val = -1, False, np.asarray(inputs.x0, dtype=float), float("nan")
+    return SolverOutcome(x, f_val, return_status, iterations, success, build_s, solve_s)
+
+
+class Backend(Protocol):
+    """A solver of the DMOCC problems: it formulates the NLP its own way (:meth:`formulate`) and
+    solves it (:meth:`call`); the start, the parameters, the bounds and the re-check of every
+    answer are :func:`run_solve`'s, the same for every backend."""
+
+    name: str
+
+    def formulate(
+        self,
+        mech: Mechanics,
+        n_steps: int,
+        objective: str,
+        *,
+        contact: str | None = None,
+        stages: Mapping[str, ca.Function] | None = None,
+        start: str = "rest",
+    ) -> Problem: ...
+
+    def call(self, problem: Problem, inputs: NlpInputs, *, settings: OCPSettings) -> SolverOutcome: ...
+
+
+@dataclass(frozen=True)
+class NlpsolBackend:
+    """IPOPT or sqpmethod (``solver.name``) through ``casadi.nlpsol``, fed the structured
+    derivatives of :func:`armocap.ocp.problem.build_problem`; sqpmethod's problems lift eq. 5
+    into running sums when its ``lift_residual_sum`` says so (docs/method.md#solvers)."""
+
+    solver: SolverSettings
+
+    @property
+    def name(self) -> str:
+        return self.solver.name
+
+    def formulate(
+        self,
+        mech: Mechanics,
+        n_steps: int,
+        objective: str,
+        *,
+        contact: str | None = None,
+        stages: Mapping[str, ca.Function] | None = None,
+        start: str = "rest",
+    ) -> Problem:
+        return build_problem(
+            mech,
+            n_steps,
+            objective,
+            lift_residual_sum=self.solver.lift_residual_sum,
+            contact=contact,
+            stages=None if stages is None else dict(stages),
+            start=start,
+        )
+
+    def call(self, problem: Problem, inputs: NlpInputs, *, settings: OCPSettings) -> SolverOutcome:
+        return nlpsol_call(problem, inputs, settings=settings, solver=self.solver)
+
+
+def backend_for(solver: SolverSettings) -> Backend:
+    """The backend of ``solver.name`` (:data:`armocap.names.SOLVERS`)."""
+    if solver.name in SOLVERS:
+        return NlpsolBackend(solver)
+    raise ValueError(f"unknown solver {solver.name!r}; one of {SOLVERS}")
+
+
 def run_solve(
     mech: Mechanics,
     problem: Problem,
@@ -460,6 +605,7 @@ def run_solve(
     shoulder: np.ndarray | None = None,
     circle: Any = None,
     node_offset: int = 0,
+    backend: Backend | None = None,
 ) -> SolveResult:
     """Solve ``problem`` once; never raises for a solver failure (status 'failed').
 
@@ -473,7 +619,8 @@ def run_solve(
     and its left-hand side is recorded (``eq3_residual``) as the start momentum found.
 
     ``node_offset``: the trial's node of the horizon's node 0 (a window,
-    docs/method.md#windowed-horizons), which keeps the included nodes in the trial's phase."""
+    docs/method.md#windowed-horizons), which keeps the included nodes in the trial's phase.
+    ``backend``: the solver call (:class:`Backend`; None: :func:`backend_for` ``solver``)."""
     lay = problem.layout
     n = lay.n
     nodes = included_nodes(n, rate, node_offset)
@@ -494,48 +641,13 @@ def run_solve(
     x0 = lay.pack_x(guess.u, guess.tau, guess.q[1:], sigma0, pi0)
     lbx, ubx = variable_bounds(lay, settings.u_bound, settings.tau_bound)
     lbg, ubg = constraint_bounds(problem)
-    keep_freed_memory()  # the linear solver's workspace, reused between factorisations
-    t0 = time.perf_counter()
-    clock = None
-    try:
-        opts = solver.casadi_options(problem, torques_bounded=settings.tau_bound is not None)
-        if solver.name == "sqpmethod" and solver.max_wall_time is not None:
-            clock = WallClock(lay.n_x, len(lbg), lay.n_p, solver.max_wall_time)
-            opts["iteration_callback"] = clock
-        nlp = ca.nlpsol("dmocc", solver.name, problem.nlp, opts)
-        build_s += time.perf_counter() - t0
-        t1 = time.perf_counter()
-        if clock is not None:
-            clock.start()
-        sol = nlp(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        solve_s = time.perf_counter() - t1
-        try:
-            stats = nlp.stats()
-        except RuntimeError:  # CasADi 3.8's sqpmethod can fail to report; the re-check decides
-            stats = {"return_status": "unknown (the solver gave no statistics)", "success": False}
-        return_status = str(stats.get("return_status", "unknown"))
-        iterations = int(stats.get("iter_count", -1))
-        success = bool(stats.get("success", False))
-        if solver.name == "ipopt":
-            success = return_status in IPOPT_SUCCESS
-        elif clock is not None and clock.stopped:
-            success, return_status = (
-                False,
-                f"{return_status} (stopped at the wall-time budget of {solver.max_wall_time:g} s)",
-            )
-        elif problem.objective == "feasible" and return_status == "Search_Direction_Becomes_Too_Small":
-            # a constant objective: every point that satisfies the constraints is a KKT point
-            # (lambda = 0), so the dual test, which only sees QP round-off here, cannot decide;
-            # the re-check of g, eq. 2 and eq. 5 below does
-            success = True
-            return_status += " (feasible: a vanishing step at a point that passes the re-check is optimal)"
-        x = np.asarray(sol["x"]).ravel()
-        f_val = float(sol["f"])
-    except RuntimeError as exc:  # an evaluation error or a solver crash is data, not a crash
-        solve_s = time.perf_counter() - t0
-        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip() and "print_options" not in ln]
-        return_status = f"exception: {' | '.join(lines)[-400:]}"
-        iterations, success, x, f_val = -1, False, x0, float("nan")
+    backend = backend_for(solver) if backend is None else backend
+    outcome = backend.call(
+        problem, NlpInputs(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg), settings=settings
+    )
+    build_s += outcome.build_s
+    x, f_val, solve_s = outcome.x, outcome.objective, outcome.solve_s
+    return_status, iterations, success = outcome.return_status, outcome.iterations, outcome.success
     u, tau, q_free = lay.unpack_x(x)
     q = np.vstack([q0, q_free])
     if solver.max_wall_time is not None and solve_s > solver.max_wall_time and success:

@@ -33,11 +33,12 @@ from armocap.model.arm import N_Q, ArmModel
 from armocap.names import GRID_OBJECTIVES, PAPER_EPSILON, STARTS
 from armocap.ocp.guess import included_nodes, initial_guess, projected_guess
 from armocap.ocp.levers import Levers, lever_weights, set_mask, sta_weights
-from armocap.ocp.problem import build_problem, marker_residual_norms
+from armocap.ocp.problem import marker_residual_norms
 from armocap.ocp.solver import (
     OCPSettings,
     SolveResult,
     SolverSettings,
+    backend_for,
     epsilon_for,
     fit_weights,
     full_rate_epsilon,
@@ -294,7 +295,8 @@ def _guess_stats(guess_max_abs_u_unbounded: float, settings: OCPSettings) -> dic
 def _fit(data: TrialData, settings: OCPSettings, solver: SolverSettings) -> tuple[SolveResult, Any]:
     """The full-rate marker fit of ``data`` from its IK poses: (result, guess)."""
     t0 = time.perf_counter()
-    problem = build_problem(
+    backend = backend_for(solver)
+    problem = backend.formulate(
         data.mech,
         data.n_steps,
         "marker_fit",
@@ -308,7 +310,7 @@ def _fit(data: TrialData, settings: OCPSettings, solver: SolverSettings) -> tupl
     result = run_solve(
         data.mech, problem, q0=data.q0, mbar=data.mbar, rate=1, init="ik", guess=guess,
         epsilon=np.inf, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder, circle=data.circle,
-        node_offset=data.node_offset,
+        node_offset=data.node_offset, backend=backend,
     )  # fmt: skip
     return result, guess
 
@@ -487,14 +489,9 @@ def solve_step(
         data = with_weights(data, weights)
         lever_record["marker_weights"] = dict(zip(data.mech.marker_names, map(float, weights)))
     t0 = time.perf_counter()
-    problem = build_problem(
-        data.mech,
-        data.n_steps,
-        objective,
-        lift_residual_sum=solver.lift_residual_sum,
-        contact=data.contact_marker,
-        stages=data.stages,
-        start=data.start,
+    backend = backend_for(solver)
+    problem = backend.formulate(
+        data.mech, data.n_steps, objective, contact=data.contact_marker, stages=data.stages, start=data.start
     )
     guess = initial_guess(
         data.mech, data.q0, data.ik_q, rate, init, u_bound=settings.u_bound, shoulder=data.shoulder,
@@ -506,7 +503,7 @@ def solve_step(
     result = run_solve(
         data.mech, problem, q0=data.q0, mbar=data.mbar, rate=rate, init=init, guess=guess,
         epsilon=epsilon, settings=settings, solver=solver, build_s=build_s, shoulder=data.shoulder, circle=data.circle,
-        node_offset=data.node_offset,
+        node_offset=data.node_offset, backend=backend,
     )  # fmt: skip
     extra = {
         "trial": trial,

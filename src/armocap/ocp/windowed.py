@@ -108,7 +108,9 @@ def read_window_part(
     try:
         cols = read_columns(trajectory)
     except (OSError, ValueError) as exc:
-        raise DataError(f"cannot read a window's trajectory: {exc}", trial=trial, file=str(trajectory)) from exc
+        raise DataError(
+            f"cannot read a window's trajectory: {exc}", trial=trial, file=str(trajectory)
+        ) from exc
     return window_part(cols, stats, window, trial=trial, file=str(trajectory))
 
 
@@ -144,9 +146,7 @@ def _node_weights(data: TrialData, parts: Sequence[WindowPart]) -> np.ndarray:
     return stitch([p.window for p in parts], rows, data.n_steps + 1)
 
 
-def _objective_value(
-    name: str, h: float, tau: np.ndarray, s_sum: float, cuts: Sequence[int] = ()
-) -> float:
+def _objective_value(name: str, h: float, tau: np.ndarray, s_sum: float, cuts: Sequence[int] = ()) -> float:
     """The objective ``name`` (paper 3.2) of a stitched trajectory over the whole window;
     ``cuts``: the cut nodes c whose torque change tau_c - tau_{c-1}, which joins two windows,
     is left out (min. torque change; the other objectives have no term across a cut)."""
@@ -255,7 +255,11 @@ def _stitched(
     record: dict[str, Any] = {
         "horizon": {"max_nodes": horizon.max_nodes, "overlap": horizon.overlap, "n_windows": len(parts)},
         "windows": [
-            {**p.window.to_dict(), "start_mode": p.stats.get("start"), **{k: p.stats.get(k) for k in WINDOW_KEYS}}
+            {
+                **p.window.to_dict(),
+                "start_mode": p.stats.get("start"),
+                **{k: p.stats.get(k) for k in WINDOW_KEYS},
+            }
             for p in parts
         ],
         "objective_without_cuts": _objective_value(objective, mech.h, tau, s_sum, cut_nodes(windows)),
@@ -295,7 +299,9 @@ def stitch_marker_fit(
         settings=settings, solver=solver, horizon=horizon,
     )  # fmt: skip
     windows = [p.window for p in parts]
-    per_node = stitch(windows, [np.asarray(p.stats["residual_per_node"], dtype=float) for p in parts], data.n_steps + 1)
+    per_node = stitch(
+        windows, [np.asarray(p.stats["residual_per_node"], dtype=float) for p in parts], data.n_steps + 1
+    )
     extra = {
         "trial": trial,
         "residual_per_node": per_node.tolist(),
@@ -345,4 +351,3 @@ def stitch_solve(
     }
     table, stats = _tables(table_data, result, extra)
     return table, stats, result
-

@@ -32,10 +32,10 @@ from typing import Any
 
 from armocap.config import has_wheel
 from armocap.errors import ConfigError
+from armocap.keys import BASE
 from armocap.ocp.levers import ALL_MARKERS, Levers
 
-BASE = "base"
-"""The variant name of a trial's own settings (the paper's grid, at the unchanged paths)."""
+__all__ = ["BASE", "TrialPlan", "base_levers", "plan", "plan_trial"]
 
 
 @dataclass(frozen=True)

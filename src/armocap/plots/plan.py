@@ -12,6 +12,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from armocap.keys import SolveKey
+
 TRAJECTORY_FIGURES: tuple[str, ...] = (
     "fig3_residuals",
     "fig7_shoulder_torques",
@@ -68,9 +70,4 @@ def trajectory_figure_keys(
 
 def solve_keys(paths: Sequence[str | Path]) -> dict[tuple[str, str, int], str]:
     """(objective, init, n) for each path ``.../solves/<objective>/<init>/n<rate>/trajectory.tsv``."""
-    out = {}
-    for p in paths:
-        parts = Path(p).parts
-        objective, init, rate = parts[-4], parts[-3], parts[-2]
-        out[(objective, init, int(rate[1:]))] = str(p)
-    return out
+    return {SolveKey.from_path(p).grid: str(p) for p in paths}
