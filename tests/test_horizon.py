@@ -97,6 +97,12 @@ def test_a_bad_horizon_is_a_config_error_naming_the_field() -> None:
     cfg["ocp"]["horizon"] = {"max_nodes": 200}
     with pytest.raises(ConfigError, match="overlap"):
         validate_config(cfg, SCHEMA)
+    cfg["ocp"]["horizon"] = {"max_nodes": 26, "overlap": 4}  # the default rates reach n = 13
+    with pytest.raises(ConfigError, match=r"ocp\.horizon\.max_nodes") as err:
+        validate_config(cfg, SCHEMA)
+    assert "largest rate n = 13" in str(err.value) and "at least 28 nodes" in str(err.value)
+    cfg["grid"] = {**cfg.get("grid", {}), "rates": [1, 2, 3]}
+    assert validate_config(cfg, SCHEMA)["ocp"]["horizon"] == {"max_nodes": 26, "overlap": 4}
     cfg["ocp"]["horizon"] = {"max_nodes": 200, "overlap": 40}
     assert validate_config(cfg, SCHEMA)["ocp"]["horizon"] == {"max_nodes": 200, "overlap": 40}
 
@@ -289,6 +295,21 @@ def test_a_later_window_starts_free_from_its_ik_pose_and_its_own_phase(shipped) 
     assert np.array_equal(guess.q[0], wd.q0)
     # the included nodes are the trial's: node 21 is the window's first multiple of 3
     assert np.array_equal(included_nodes(wd.n_steps, 3, wd.node_offset)[:2], [1, 4])
+
+
+def test_a_later_windows_start_follows_the_markers_weights(shipped) -> None:
+    """With other weights (a lever) the IK is solved again, and a later window's held start pose
+    with it: a marker of weight 0 holds no start either. Window 0 keeps the personalised pose."""
+    from armocap.ocp.steps import with_weights
+
+    data = shipped["data"]
+    first, later = split_windows(data.n_steps, SHORT)
+    weights = data.mech.marker_weights.copy()
+    weights[data.mech.marker_names.index("el_tip")] = 0.0
+    wd = with_weights(window_data(data, later), weights)
+    assert np.array_equal(wd.q0, wd.ik_q[0]) and not np.array_equal(wd.q0, data.ik_q[later.start])
+    w0 = with_weights(window_data(data, first), weights)
+    assert w0.start_pose is None and np.array_equal(w0.q0, data.model.q0)
 
 
 def test_a_window_file_of_another_window_is_refused(shipped) -> None:

@@ -360,6 +360,15 @@ def _check_horizon(config: Mapping[str, Any], file: str | None) -> None:
     """``ocp.horizon``'s overlap against its max_nodes (docs/method.md#windowed-horizons; the
     schema bounds each alone): every window must keep nodes of its own between two half overlaps."""
     horizon = config["ocp"].get("horizon")
+    largest = max(config["grid"]["rates"])
+    if horizon is not None and horizon["max_nodes"] < 2 * largest + 2:
+        # a window of a split has at least about max_nodes / 2 steps: room for the largest rate
+        raise ConfigError(
+            f"max_nodes {horizon['max_nodes']} leaves windows shorter than the grid's largest rate "
+            f"n = {largest} (grid.rates): at least {2 * largest + 2} nodes",
+            file=file,
+            field="ocp.horizon.max_nodes",
+        )
     if horizon is not None and horizon["overlap"] > horizon["max_nodes"] // 2:
         raise ConfigError(
             f"overlap {horizon['overlap']} nodes is more than half of max_nodes {horizon['max_nodes']} "

@@ -17,7 +17,6 @@ checkpoint horizons:
     params:
         trial="{trial}",
         horizon=config["ocp"]["horizon"],
-        rates=GRID["rates"],
         code=script_code("horizons"),
     script:
         "../scripts/horizons.py"

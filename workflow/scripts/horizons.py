@@ -20,12 +20,4 @@ with step_log(sm.log[0], f"horizons {sm.params.trial}") as log:
     for w in windows:
         log.info("  window %d: nodes %d..%d (t %.3f..%.3f s), keeps %d..%d", w["index"], w["start"],
                  w["end"], w["t_start"], w["t_end"], w["keep_start"], w["keep_end"] - 1)  # fmt: skip
-    largest = max(sm.params.rates)
-    if len(windows) > 1 and settings.overlap // 2 < largest - 1:
-        log.warning(
-            "trial '%s', field 'ocp.horizon.overlap': half the overlap (%d nodes) is shorter than the "
-            "largest rate's gap between included nodes (n = %d): a window's last kept nodes can lie "
-            "beyond its last included node, where no marker holds the motion",
-            sm.params.trial, settings.overlap // 2, largest,
-        )  # fmt: skip
     write_json_atomic(sm.output[0], record)

@@ -7,6 +7,7 @@ the ``window`` wildcard) and, for a windowed trial, the solve itself stitches it
 import json
 from pathlib import Path
 
+from armocap.errors import DataError
 from armocap.files import write_columns_atomic, write_json_atomic
 from armocap.keys import SolveKey
 from armocap.ocp.horizon import HorizonSettings, check_windows, read_windows
@@ -39,6 +40,13 @@ with step_log(sm.log[0], name) as log:
         log.info("window %d: trial nodes %d..%d (keeps %d..%d), %s start", this.index, this.start,
                  this.end, this.keep_start, this.keep_end - 1, data.start)  # fmt: skip
     if window is None and windows is not None and len(windows) > 1:  # stitch the windows
+        if horizon.overlap // 2 < key.rate - 1:
+            log.warning(
+                "trial '%s', field 'ocp.horizon.overlap': half the overlap (%d nodes) is shorter than "
+                "this rate's gap between included nodes (n = %d): a window's last kept nodes can lie "
+                "beyond its last included node, where no marker holds the motion",
+                trial, horizon.overlap // 2, key.rate,
+            )  # fmt: skip
         residual_per_node, _ = read_marker_fit(sm.input.marker_fit, trial, start=sm.params.start)
         parts = [
             read_window_part(t, json.loads(Path(s).read_text()), wi, trial=trial)
@@ -54,6 +62,14 @@ with step_log(sm.log[0], name) as log:
     else:
         fit_stats = sm.input.marker_fit
         residual_per_node, fit = read_marker_fit(fit_stats, trial, start=data.start)
+        if window is not None and fit.get("window") != windows[window].to_dict():
+            raise DataError(
+                f"the marker fit is of window {fit.get('window')}, this solve's is {windows[window].to_dict()}: "
+                "rerun the trial's windows",
+                trial=trial,
+                file=fit_stats,
+                field="window",
+            )
         weights = marker_fit_weights(fit, data.mech.marker_names, trial=trial, file=fit_stats, levers=levers)
         table, stats, result = solve_step(
             data,

@@ -236,7 +236,10 @@ def with_weights(data: TrialData, weights: np.ndarray) -> TrialData:
     # the weights enter no Function of the mechanics (they are the NLP's parameters): no rebuild
     mech = replace(data.mech, marker_weights=model.marker_weights)
     ik = solve_ik(mech, data.mbar, q_start=data.q0, shoulder=data.shoulder)
-    return replace(data, model=model, mech=mech, ik_q=np.asarray(ik.q))
+    # a later window starts from its first IK pose (armocap.ocp.windowed.window_data): the one
+    # of these weights, so that a marker of weight 0 holds no start either
+    start_pose = None if data.start_pose is None else np.array(ik.q[0])
+    return replace(data, model=model, mech=mech, ik_q=np.asarray(ik.q), start_pose=start_pose)
 
 
 def rule_trial_data(inputs: Any, params: Any, levers: Levers) -> TrialData:

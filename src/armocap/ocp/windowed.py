@@ -9,8 +9,11 @@ eq. 5 as the full-rate marker fit is of a single horizon's.
 
 :func:`stitch_marker_fit` and :func:`stitch_solve` stitch the windows' answers into the trial's
 usual ``trajectory.tsv`` and ``stats.json``: the solution checks (constraints, eq. 2 inside the
-windows, eq. 3, eq. 5, the task contact) are made again on the stitched nodes, the objective is
+windows, eq. 3, the task contact) are made again on the stitched nodes, the objective is
 evaluated on them, and every window and every cut is recorded (:func:`armocap.ocp.horizon.cut_report`).
+Eq. 5 is each window's, held by each window's own solve; the stitched nodes against a single
+horizon's epsilon give ``eq5_margin`` and ``stitched_eq5_held``, which the status does not
+require (the windows' bounds are not a single horizon's).
 """
 
 from __future__ import annotations
@@ -263,6 +266,7 @@ def _stitched(
             for p in parts
         ],
         "objective_without_cuts": _objective_value(objective, mech.h, tau, s_sum, cut_nodes(windows)),
+        "stitched_eq5_held": bool(margin >= -1e-6) if np.isfinite(margin) else None,
         "cuts": cuts,
         "max_cut_joint_centre_jump_mm": max((c["joint_centre_jump_mm"] for c in cuts), default=0.0),
         "max_cut_eq2_residual": max((c["eq2_residual"] for c in cuts), default=0.0),
