@@ -409,6 +409,74 @@ def dynamics_residuals(
     return np.concatenate([[np.abs(r0).max()], np.abs(rd).max(axis=0)])
 
 
+@dataclass(frozen=True, eq=False)
+class SolutionChecks:
+    """The re-check of a solution, the same for every backend and for stitched windows: the
+    largest |g(q_k)|, |eq. 2| (N m s) at the nodes checked (with eq. 3 where the start is at
+    rest), eq. 3's left-hand side, the marker residual sum S (m^2), eq. 5's margin 1 - S / eps
+    (NaN without a bound) and, with a task contact, the point's largest distance from the circle."""
+
+    max_g_violation: float
+    max_del_residual: float
+    eq3_residual: np.ndarray
+    marker_residual_sum: float
+    eq5_margin: float
+    max_contact_violation: float | None = None
+
+    @classmethod
+    def undefined(cls, *, contact: bool) -> SolutionChecks:
+        """The checks of a solution that is not finite: every number NaN."""
+        nan = float("nan")
+        return cls(nan, nan, np.full(N_DOF, np.nan), nan, nan, nan if contact else None)
+
+    def hold(self, tolerance: float, *, eq5: bool) -> bool:
+        """Whether the solution passes: |g| and |eq. 2| within ``tolerance``, eq. 5 held (with
+        ``eq5``: margin at least -1e-6) and the contact within ``tolerance``."""
+        return (
+            self.max_g_violation <= tolerance
+            and self.max_del_residual <= tolerance
+            and (not eq5 or self.eq5_margin >= -1e-6)
+            and (self.max_contact_violation is None or self.max_contact_violation <= tolerance)
+        )
+
+
+def check_solution(
+    mech: Mechanics,
+    q: np.ndarray,
+    tau: np.ndarray,
+    *,
+    path: np.ndarray,
+    p0: np.ndarray | None,
+    mbar: np.ndarray,
+    w: np.ndarray,
+    epsilon: float,
+    dynamics_nodes: np.ndarray,
+    contact: str | None = None,
+    circle: Any = None,
+) -> SolutionChecks:
+    """:class:`SolutionChecks` of q (N+1, 36) and tau (N, 7) on the shoulder path ``path``
+    (N+1, 3) with start momentum ``p0``, the markers ``mbar`` and weights ``w`` (N+1, m) of eq. 5
+    and its bound ``epsilon`` (inf: none); ``dynamics_nodes`` (N,) bool: the nodes whose
+    residual counts, index 0 eq. 3, k eq. 2 at node k; ``contact``: the marker held on
+    ``circle`` at nodes 1..N."""
+    n = tau.shape[0]
+    max_g = float(np.abs(np.asarray(mech.constraints.map(n + 1)(q.T, path.T))).max())
+    dyn = dynamics_residuals(mech, q, tau, p0)
+    s_sum = marker_residual_sum(mech, q, mbar, w)
+    max_contact = None
+    if contact is not None:  # the contact point's distance from the circle at nodes 1..N
+        point = (q[1:] @ mech.marker_matrix.T).reshape(n, -1, 3)[:, mech.marker_names.index(contact)]
+        max_contact = float(circle.distances(point).max())
+    return SolutionChecks(
+        max_g_violation=max_g,
+        max_del_residual=float(dyn[dynamics_nodes].max()),
+        eq3_residual=start_residual(mech, q, tau, p0),
+        marker_residual_sum=s_sum,
+        eq5_margin=1.0 - s_sum / epsilon if np.isfinite(epsilon) else float("nan"),
+        max_contact_violation=max_contact,
+    )
+
+
 M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
 """glibc's mallopt parameters (malloc.h)."""
 
@@ -655,29 +723,19 @@ def run_solve(
             False,
             f"{return_status} (over the wall-time budget of {solver.max_wall_time:g} s)",
         )
-    finite = np.isfinite(x).all()
+    finite = bool(np.isfinite(x).all())
     if finite:
-        max_g = float(np.abs(np.asarray(mech.constraints.map(n + 1)(q.T, path.T))).max())
-        dyn = dynamics_residuals(mech, q, tau, p0)
-        max_del = float(dyn.max() if not lay.free_start else dyn[1:].max())  # free: eq. 2 alone
-        eq3 = start_residual(mech, q, tau, p0)
-        s_sum = marker_residual_sum(mech, q, mbar, w)
+        dynamics_nodes = np.ones(n, dtype=bool)
+        dynamics_nodes[0] = not lay.free_start  # free: eq. 2 alone
+        checks = check_solution(
+            mech, q, tau, path=path, p0=p0, mbar=mbar, w=w, epsilon=epsilon if hard else np.inf,
+            dynamics_nodes=dynamics_nodes, contact=problem.contact if lay.contact else None, circle=circle,
+        )  # fmt: skip
     else:
-        max_g = max_del = s_sum = float("nan")
-        eq3 = np.full(N_DOF, np.nan)
-    max_contact = None
-    if lay.contact:  # the contact point's distance from the circle at nodes 1..N
-        point = (q[1:] @ mech.marker_matrix.T).reshape(n, -1, 3)[:, mech.marker_names.index(problem.contact)]
-        max_contact = float(circle.distances(point).max()) if finite else float("nan")
-    margin = 1.0 - s_sum / epsilon if hard and np.isfinite(epsilon) else float("nan")
-    ok = (
-        success
-        and finite
-        and max_g <= settings.check_tolerance
-        and max_del <= settings.check_tolerance
-        and (not hard or margin >= -1e-6)
-        and (max_contact is None or max_contact <= settings.check_tolerance)
-    )
+        checks = SolutionChecks.undefined(contact=lay.contact)
+    max_g, max_del, eq3 = checks.max_g_violation, checks.max_del_residual, checks.eq3_residual
+    s_sum, margin, max_contact = checks.marker_residual_sum, checks.eq5_margin, checks.max_contact_violation
+    ok = success and finite and checks.hold(settings.check_tolerance, eq5=hard)
     if success and not ok:
         contact = "" if max_contact is None else " or the task contact"
         return_status += f" (failed the re-check of constraints, eq. 2 or eq. 5{contact})"

@@ -387,17 +387,28 @@ def marker_fit_step(
     # r_k = sum_j w_j ||C_j q_k - mbar_kj||^2 over the measured markers: the fit's S per node
     per_node = np.nansum(data.mech.marker_weights * residuals**2, axis=1)
     extra = {
-        "trial": trial,
-        "residual_per_node": per_node.tolist(),
-        "epsilon": full_rate_epsilon(per_node, settings),
-        "epsilon_slack": settings.epsilon_slack,
-        "paper_epsilon": PAPER_EPSILON,
-        "ik_max_pose_difference": float(np.abs(result.q - data.ik_q).max()),
+        **marker_fit_record(data, result, per_node, settings=settings, trial=trial),
         **_guess_stats(guess.max_abs_u_unbounded, settings),
         **lever_record,
     }
     table, stats = _tables(data, result, extra)
     return table, stats, result
+
+
+def marker_fit_record(
+    data: TrialData, result: SolveResult, per_node: np.ndarray, *, settings: OCPSettings, trial: str
+) -> dict[str, Any]:
+    """What a marker fit's ``stats.json`` says of epsilon: the residual per node r_k (m^2), the
+    full-rate epsilon from it, the slack, the paper's epsilon and the largest distance of the
+    fit's poses from the IK poses (one horizon's fit, or the windows' stitched)."""
+    return {
+        "trial": trial,
+        "residual_per_node": np.asarray(per_node, dtype=float).tolist(),
+        "epsilon": full_rate_epsilon(per_node, settings),
+        "epsilon_slack": settings.epsilon_slack,
+        "paper_epsilon": PAPER_EPSILON,
+        "ik_max_pose_difference": float(np.abs(result.q - data.ik_q).max()),
+    }
 
 
 def marker_fit_weights(

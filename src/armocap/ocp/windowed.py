@@ -30,21 +30,19 @@ from armocap.files import Columns, read_columns
 from armocap.measures import reduced_rate
 from armocap.mechanics.dnsm import base_velocity
 from armocap.model.arm import N_DOF, N_Q
-from armocap.names import GRID_OBJECTIVES, MARKER_FIT, PAPER_EPSILON
+from armocap.names import GRID_OBJECTIVES, MARKER_FIT
 from armocap.ocp.guess import included_nodes
 from armocap.ocp.horizon import HorizonSettings, Window, cut_nodes, cut_report, stitch
-from armocap.ocp.problem import marker_residual_sum
 from armocap.ocp.solver import (
     OCPSettings,
     SolveResult,
     SolverSettings,
-    dynamics_residuals,
+    check_solution,
     epsilon_for,
     full_rate_epsilon,
     measurement_weights,
-    start_residual,
 )
-from armocap.ocp.steps import TrialData, _tables
+from armocap.ocp.steps import TrialData, _tables, marker_fit_record
 
 U_COLUMNS = [f"u{i}" for i in range(N_DOF)]
 Q_COLUMNS = [f"q{i}" for i in range(N_Q)]
@@ -193,36 +191,26 @@ def _stitched(
     w = measurement_weights(data.mbar, nodes) * _node_weights(data, parts)
     path = mech.shoulder_path(data.shoulder, n + 1)
     p0 = mech.rest_momentum(base_velocity(path, mech.h)) if mech.moving else None
-    max_g = float(np.abs(np.asarray(mech.constraints.map(n + 1)(q.T, path.T))).max())
-    dyn = dynamics_residuals(mech, q, tau, p0)  # [eq. 3 at node 0, eq. 2 at nodes 1..N-1]
-    inside = np.ones(n, dtype=bool)
+    inside = np.ones(n, dtype=bool)  # the nodes whose eq. 2 (index 0: eq. 3) the re-check counts
     cuts_at = np.array(cut_nodes(windows), dtype=int)
     # eq. 2 at nodes c - 1 and c reaches across a cut c (q_c, resp. q_{c-1} and tau_{c-1}, from
     # the other window): there it measures the jump (cut_report), not the windows' dynamics
     inside[np.concatenate([cuts_at - 1, cuts_at])] = False
     inside[0] = data.start == "rest"
-    max_del = float(dyn[inside].max())
-    s_sum = marker_residual_sum(mech, q, data.mbar, w)
     hard = objective in GRID_OBJECTIVES
-    margin = 1.0 - s_sum / epsilon if hard and np.isfinite(epsilon) else float("nan")
-    max_contact = None
-    if data.contact is not None:
-        j = mech.marker_names.index(data.contact_marker)
-        point = (q[1:] @ mech.marker_matrix.T).reshape(n, -1, 3)[:, j]
-        max_contact = float(data.circle.distances(point).max())
+    checks = check_solution(
+        mech, q, tau, path=path, p0=p0, mbar=data.mbar, w=w, epsilon=epsilon if hard else np.inf,
+        dynamics_nodes=inside, contact=data.contact_marker, circle=data.circle,
+    )  # fmt: skip
     statuses = [p.stats["status"] for p in parts]
     all_ok = all(s == "success" for s in statuses)
-    ok = (
-        all_ok
-        and max_g <= settings.check_tolerance
-        and max_del <= settings.check_tolerance
-        and (max_contact is None or max_contact <= settings.check_tolerance)
-    )
+    # eq. 5 is each window's own (its status); the stitched margin is recorded, not required
+    ok = all_ok and checks.hold(settings.check_tolerance, eq5=False)
     words = sorted({str(p.stats["return_status"]) for p in parts})
     return_status = f"{len(parts)} windows, {statuses.count('success')} successful: {'; '.join(words)}"
     if all_ok and not ok:
         return_status += " (the stitched nodes failed the re-check of constraints, eq. 2 or the task contact)"
-    eq3 = start_residual(mech, q, tau, p0)
+    margin = checks.eq5_margin
     result = SolveResult(
         objective_name=objective,
         init=init,
@@ -231,23 +219,23 @@ def _stitched(
         status="success" if ok else "failed",
         return_status=return_status,
         iterations=int(sum(int(p.stats["iterations"]) for p in parts)),
-        objective=_objective_value(objective, mech.h, tau, s_sum),
+        objective=_objective_value(objective, mech.h, tau, checks.marker_residual_sum),
         epsilon=float(epsilon) if hard else float("nan"),
         included_nodes=nodes,
         q=q,
         u=u,
         tau=tau,
-        marker_residual_sum=s_sum,
+        marker_residual_sum=checks.marker_residual_sum,
         eq5_margin=margin,
-        max_g_violation=max_g,
-        max_del_residual=max_del,
+        max_g_violation=checks.max_g_violation,
+        max_del_residual=checks.max_del_residual,
         build_s=float(sum(float(p.stats["build_s"]) for p in parts)),
         solve_s=float(sum(float(p.stats["solve_s"]) for p in parts)),
         settings=settings,
         solver_settings=solver,
-        max_contact_violation=max_contact,
+        max_contact_violation=checks.max_contact_violation,
         start=data.start,
-        eq3_residual=eq3,
+        eq3_residual=checks.eq3_residual,
     )
     weights = _same_weights(parts)
     table_data = data
@@ -265,7 +253,9 @@ def _stitched(
             }
             for p in parts
         ],
-        "objective_without_cuts": _objective_value(objective, mech.h, tau, s_sum, cut_nodes(windows)),
+        "objective_without_cuts": _objective_value(
+            objective, mech.h, tau, checks.marker_residual_sum, cut_nodes(windows)
+        ),
         "stitched_eq5_held": bool(margin >= -1e-6) if np.isfinite(margin) else None,
         "cuts": cuts,
         "max_cut_joint_centre_jump_mm": max((c["joint_centre_jump_mm"] for c in cuts), default=0.0),
@@ -306,15 +296,7 @@ def stitch_marker_fit(
     per_node = stitch(
         windows, [np.asarray(p.stats["residual_per_node"], dtype=float) for p in parts], data.n_steps + 1
     )
-    extra = {
-        "trial": trial,
-        "residual_per_node": per_node.tolist(),
-        "epsilon": full_rate_epsilon(per_node, settings),
-        "epsilon_slack": settings.epsilon_slack,
-        "paper_epsilon": PAPER_EPSILON,
-        "ik_max_pose_difference": float(np.abs(result.q - data.ik_q).max()),
-        **record,
-    }
+    extra = {**marker_fit_record(data, result, per_node, settings=settings, trial=trial), **record}
     for entry, part in zip(extra["windows"], parts):
         if "sta_fit" in part.stats:
             entry["sta_fit"] = part.stats["sta_fit"]
