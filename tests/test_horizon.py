@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armocap.config import CleaningSettings, TrialConfig, load_config, validate_config
+from armocap.config import load_config, validate_config
 from armocap.errors import ConfigError, DataError
 from armocap.names import JOINT_NAMES
 from armocap.ocp.guess import included_nodes, initial_guess
@@ -36,6 +36,7 @@ from armocap.ocp.windowed import (
     window_data,
     window_outputs,
 )
+from trial_util import write_shipped_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "config" / "schema.yaml"
@@ -127,27 +128,10 @@ def test_stale_horizons_are_a_data_error(tmp_path) -> None:
 @pytest.fixture(scope="module")
 def shipped(tmp_path_factory):
     """The shipped trial's data, settings, and its single-horizon marker fit and two solves."""
-    from armocap.files import write_tsv_atomic
-    from armocap.io.tables import measured_marker_array
-    from armocap.mechanics.dnsm import build_mechanics
-    from armocap.mechanics.ik import solve_ik
-    from armocap.mechanics.tables import ik_table
-    from armocap.model.personalise import personalise
     from armocap.ocp.steps import load_trial_data
-    from armocap.preprocess.cleaning import clean_trial
 
     cfg = load_config(ROOT / "config" / "config.yaml")
-    trial = TrialConfig.from_dict("steering", cfg["trials"]["steering"], ROOT)
-    clean, _ = clean_trial(trial, CleaningSettings.from_dict(cfg["cleaning"]))
-    model = personalise(clean, trial)
-    d = tmp_path_factory.mktemp("horizon")
-    write_tsv_atomic(d / "markers_clean.tsv", clean)
-    model.to_json(d / "model.json")
-    mech = build_mechanics(model, 0.01)
-    ik = solve_ik(
-        mech, measured_marker_array(clean, fit_filled=False, names=mech.marker_names), q_start=model.q0
-    )
-    write_tsv_atomic(d / "ik.tsv", ik_table(clean["t"], ik, mech.marker_names))
+    d = write_shipped_inputs(tmp_path_factory.mktemp("horizon"))
     data = load_trial_data(
         d / "model.json", d / "markers_clean.tsv", d / "ik.tsv", "steering", fit_filled=False
     )

@@ -12,7 +12,6 @@ radius 0.5 mm, axis 0.5 degrees.
 from __future__ import annotations
 
 import copy
-import json
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +23,7 @@ from armocap.config import CleaningSettings, TrialConfig, load_config, load_yaml
 from armocap.errors import ConfigError, DataError
 from armocap.ocp.levers import Levers, lever_weights, set_mask, sta_weights
 from armocap.pipeline.variants import BASE, plan
+from trial_util import write_shipped_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "config" / "schema.yaml"
@@ -230,29 +230,9 @@ def test_errors_rows_carry_their_variant_and_the_figures_read_the_base() -> None
 
 @pytest.fixture(scope="module")
 def shipped_data(tmp_path_factory):
-    from armocap.files import write_tsv_atomic
-    from armocap.io.tables import measured_marker_array
-    from armocap.mechanics.dnsm import build_mechanics
-    from armocap.mechanics.ik import solve_ik
-    from armocap.mechanics.tables import ik_table
-    from armocap.model.personalise import personalise
     from armocap.ocp.steps import load_trial_data
-    from armocap.preprocess.cleaning import clean_trial
-    from armocap.preprocess.task import task_record
 
-    cfg = load_config(ROOT / "config" / "config.yaml")
-    trial = TrialConfig.from_dict("steering", cfg["trials"]["steering"], ROOT)
-    clean, _ = clean_trial(trial, CleaningSettings.from_dict(cfg["cleaning"]))
-    model = personalise(clean, trial)
-    d = tmp_path_factory.mktemp("levers")
-    write_tsv_atomic(d / "markers_clean.tsv", clean)
-    model.to_json(d / "model.json")
-    (d / "task.json").write_text(json.dumps({"task": task_record(trial, clean)}))
-    mech = build_mechanics(model, 0.01)
-    ik = solve_ik(
-        mech, measured_marker_array(clean, fit_filled=False, names=mech.marker_names), q_start=model.q0
-    )
-    write_tsv_atomic(d / "ik.tsv", ik_table(clean["t"], ik, mech.marker_names))
+    d = write_shipped_inputs(tmp_path_factory.mktemp("levers"), task=True)
     return lambda **kw: load_trial_data(
         d / "model.json", d / "markers_clean.tsv", d / "ik.tsv", "steering", fit_filled=False,
         task_path=d / "task.json", **kw,

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from slurm_util import Slurm, job_comment, slurm_down, slurm_up, squeue, submissions
-from workflow_util import ROOT, edit_config, scratch_project, snakemake, snakemake_env
+from workflow_util import ROOT, edit_config, min_torque_change_grid, scratch_project, snakemake, snakemake_env
 from workflow_util import reproducible_outputs as byte_outputs
 
 RATES = [1, 4]
@@ -30,13 +30,7 @@ JOB_BLOCK = re.compile(r"^(local)?rule (\w+):\n((?:    .*\n)*)", re.M)
 
 
 def reduce(config: dict) -> None:
-    config["grid"] = {
-        "objectives": ["min_torque_change"],
-        "inits": ["linear"],
-        "rates": RATES,
-        "ablation": None,
-    }
-    config["mechanics_checks"] = {"seed": 0, "duration": 1.0, "h": 0.01}
+    min_torque_change_grid(config, RATES)
 
 
 def local_rules() -> set[str]:

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from armocap.names import JOINT_NAMES
-from workflow_util import edit_config, scratch_project, snakemake
+from workflow_util import edit_config, min_torque_change_grid, scratch_project, snakemake
 
 pytestmark = pytest.mark.slow
 
@@ -24,13 +24,7 @@ RATES = [1, 5]
 
 
 def small_grid(config: dict) -> None:
-    config["grid"] = {
-        "objectives": ["min_torque_change"],
-        "inits": ["linear"],
-        "rates": RATES,
-        "ablation": None,
-    }
-    config["mechanics_checks"] = {"seed": 0, "duration": 1.0, "h": 0.01}
+    min_torque_change_grid(config, RATES)
 
 
 @pytest.fixture(scope="module")

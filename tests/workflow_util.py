@@ -36,6 +36,22 @@ def edit_config(project: Path, edit) -> None:
     path.write_text(yaml.safe_dump(config, sort_keys=False))
 
 
+QUICK_CHECKS = {"seed": 0, "duration": 1.0, "h": 0.01}
+"""mechanics_checks of a test run: a second of simulation, enough to check the integrator."""
+
+
+def min_torque_change_grid(config: dict, rates: list[int]) -> None:
+    """``config``'s grid reduced to min. torque change from the linear guess at ``rates``, no
+    ablation, with the quick mechanics checks: the end-to-end tests' small run."""
+    config["grid"] = {
+        "objectives": ["min_torque_change"],
+        "inits": ["linear"],
+        "rates": rates,
+        "ablation": None,
+    }
+    config["mechanics_checks"] = dict(QUICK_CHECKS)
+
+
 def snakemake_env() -> dict[str, str]:
     """The environment of a pipeline run: numerical libraries pinned to one thread."""
     return {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
